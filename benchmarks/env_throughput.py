@@ -1,0 +1,180 @@
+"""Environment throughput: env-steps/s and agent-steps/s of registered ids over batch sizes.
+
+Random available actions (uniform over each agent's mask; a pool of pre-drawn priorities keeps
+the policy cheap), auto-reset included, warm-up excluded, median over repeats, peak RSS.
+
+    python benchmarks/env_throughput.py depp/DiscretePP-v0 --batch-sizes 1 256 4096 --markdown
+    python benchmarks/env_throughput.py matrix_games/NonMonotonic-v0 --api parallel
+
+``--api batched`` times the batched core; ``--api parallel`` the PettingZoo ParallelEnv (B = 1,
+dict actions built per step, reset when the episode ends); ``--api gym`` the joint gymnasium.Env.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import resource
+import statistics
+import sys
+import time
+
+import numpy as np
+
+import depp_envs
+from depp_envs.core.registration import task_spec
+
+
+def _peak_rss_mib() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _random_policy(env, rng: np.random.Generator, pool: int = 16):
+    """A function avail -> actions: argmax of pre-drawn priorities over available actions."""
+    if not env.discrete:
+        low, high = env.action_space.low, env.action_space.high
+        draws = rng.uniform(low, high, size=(pool, env.num_envs, env.n_agents, *env.action_space.shape)).astype(np.float32)
+        counter = [0]
+
+        def continuous(_avail):
+            counter[0] += 1
+            return draws[counter[0] % pool]
+
+        return continuous
+    priorities = rng.random((pool, env.num_envs, env.n_agents, env.n_actions)).astype(np.float32) + 1.0
+    counter = [0]
+    buffer = np.empty((env.num_envs, env.n_agents, env.n_actions), dtype=np.float32)
+
+    def discrete(avail):
+        counter[0] += 1
+        np.multiply(priorities[counter[0] % pool], avail, out=buffer)
+        return buffer.argmax(axis=2)
+
+    return discrete
+
+
+def bench_batched(env_id: str, batch_size: int, steps: int, warmup: int, repeats: int, seed: int, kwargs: dict) -> list[float]:
+    env = depp_envs.make_batched(env_id, num_envs=batch_size, copy_outputs=False, **kwargs)
+    step = env.reset(seed=seed)
+    policy = _random_policy(env, np.random.default_rng(seed))
+    avail = step.avail_actions
+    for _ in range(warmup):
+        avail = env.step(policy(avail)).avail_actions
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(steps):
+            avail = env.step(policy(avail)).avail_actions
+        rates.append(batch_size * steps / (time.perf_counter() - start))
+    env.close()
+    return rates
+
+
+def bench_parallel(env_id: str, steps: int, warmup: int, repeats: int, seed: int, kwargs: dict) -> list[float]:
+    env = depp_envs.make(env_id, **kwargs)
+    rng = np.random.default_rng(seed)
+    _obs, infos = env.reset(seed=seed)
+    discrete = env.core.discrete
+
+    def act(infos):
+        if discrete:
+            return {a: int(rng.choice(np.flatnonzero(infos[a]["action_mask"]))) for a in env.agents}
+        return {a: env.action_space(a).sample() for a in env.agents}
+
+    def run(n):
+        nonlocal infos
+        for _ in range(n):
+            _obs, _rew, _term, _trunc, infos = env.step(act(infos))
+            if not env.agents:
+                _obs, infos = env.reset()
+
+    run(warmup)
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run(steps)
+        rates.append(steps / (time.perf_counter() - start))
+    return rates
+
+
+def bench_gym(env_id: str, steps: int, warmup: int, repeats: int, seed: int, kwargs: dict) -> list[float]:
+    import gymnasium as gym
+
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+
+    def run(n):
+        for _ in range(n):
+            _obs, _r, term, trunc, _info = env.step(env.action_space.sample())
+            if term or trunc:
+                env.reset()
+
+    run(warmup)
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        run(steps)
+        rates.append(steps / (time.perf_counter() - start))
+    return rates
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("env_ids", nargs="+", help="registered ids, e.g. depp/DiscretePP-v0")
+    parser.add_argument("--api", choices=["batched", "parallel", "gym"], default="batched")
+    parser.add_argument("--batch-sizes", type=int, nargs="+", default=[1, 16, 256, 4096], help="batched API only")
+    parser.add_argument("--steps", type=int, default=0, help="steps per repeat (default: about 200k env-steps / B, at least 50)")
+    parser.add_argument("--warmup", type=int, default=10)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--markdown", action="store_true", help="print a Markdown table")
+    parser.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE", help="env keyword arguments (Python literals)")
+    args = parser.parse_args(argv)
+
+    import ast
+
+    kwargs = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        try:
+            kwargs[key] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            kwargs[key] = value
+
+    rows = []
+    for env_id in args.env_ids:
+        spec = task_spec(env_id)
+        n_agents = depp_envs.make_batched(env_id, 1, **kwargs).n_agents
+        sizes = args.batch_sizes if args.api == "batched" else [1]
+        for batch_size in sizes:
+            steps = args.steps or max(50, 200_000 // batch_size)
+            if args.api == "batched":
+                steps = args.steps or max(50, 200_000 // batch_size)
+                rates = bench_batched(env_id, batch_size, steps, args.warmup, args.repeats, args.seed, kwargs)
+            elif args.api == "parallel":
+                steps = args.steps or 5000
+                rates = bench_parallel(env_id, steps, args.warmup, args.repeats, args.seed, kwargs)
+            else:
+                steps = args.steps or 5000
+                rates = bench_gym(env_id, steps, args.warmup, args.repeats, args.seed, kwargs)
+            median = statistics.median(rates)
+            rows.append((spec.env_id, args.api, batch_size, median, median * n_agents, _peak_rss_mib(), steps))
+            if not args.markdown:
+                print(
+                    f"{spec.env_id:40s} {args.api:8s} B={batch_size:6d}  {median:14,.0f} env-steps/s  "
+                    f"{median * n_agents:14,.0f} agent-steps/s  peak RSS {_peak_rss_mib():7.0f} MiB",
+                    flush=True,
+                )
+    if args.markdown:
+        print(f"Machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}")
+        print(f"Command: python benchmarks/env_throughput.py {' '.join(argv if argv is not None else sys.argv[1:])}\n")
+        print("| env id | API | B | env-steps/s | agent-steps/s | peak RSS (MiB) | steps x repeats |")
+        print("|---|---|---:|---:|---:|---:|---:|")
+        for env_id, api, b, median, agent_rate, rss, steps in rows:
+            print(f"| `{env_id}` | {api} | {b} | {median:,.0f} | {agent_rate:,.0f} | {rss:,.0f} | {steps} x {args.repeats} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

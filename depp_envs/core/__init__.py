@@ -1,0 +1,19 @@
+"""The batched env contract and the adapters every task shares (DESIGN.md §3)."""
+
+from depp_envs.core.batched import BatchedMultiAgentEnv, Step, check_unknown_kwargs, resolve_episode_limit
+from depp_envs.core.gym_adapter import GymmaEnv, JointActionEnv, make_gym_env
+from depp_envs.core.parallel import ParallelEnvAdapter, make_env_functions
+from depp_envs.core.random import CopyStreams
+
+__all__ = [
+    "BatchedMultiAgentEnv",
+    "CopyStreams",
+    "GymmaEnv",
+    "JointActionEnv",
+    "ParallelEnvAdapter",
+    "Step",
+    "check_unknown_kwargs",
+    "make_env_functions",
+    "make_gym_env",
+    "resolve_episode_limit",
+]

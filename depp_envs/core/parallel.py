@@ -1,0 +1,235 @@
+"""PettingZoo ``ParallelEnv`` view of one copy of a :class:`BatchedMultiAgentEnv` (B = 1).
+
+This is the only PettingZoo class of the package: every task is exposed through it, and the
+versioned modules (``depp_envs.discrete_pp_v0`` ...) build their ``parallel_env`` / ``raw_env`` /
+``env`` functions with :func:`make_env_functions`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import wrappers
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from depp_envs.core.batched import BatchedMultiAgentEnv, Step
+
+
+def load_entry_point(entry_point: str | Callable[..., BatchedMultiAgentEnv]) -> Callable[..., BatchedMultiAgentEnv]:
+    """Resolve ``"package.module:Class"`` (or a callable) to the batched env constructor."""
+    if callable(entry_point):
+        return entry_point
+    module_name, _, attr = entry_point.partition(":")
+    if not attr:
+        raise ValueError(f"entry point must look like 'package.module:Class', got {entry_point!r}")
+    return getattr(importlib.import_module(module_name), attr)
+
+
+def build_single_copy(
+    entry_point: str | Callable[..., BatchedMultiAgentEnv], *, invalid_action: str = "noop", **config: Any
+) -> BatchedMultiAgentEnv:
+    """One copy of a task, without auto-reset, as the ecosystem adapters use it."""
+    return load_entry_point(entry_point)(num_envs=1, autoreset=False, invalid_action=invalid_action, **config)
+
+
+class ParallelEnvAdapter(ParallelEnv):
+    """A PettingZoo ParallelEnv over one copy of a batched task (interfaces.md §3).
+
+    Args:
+        env: a ``BatchedMultiAgentEnv`` with ``num_envs == 1`` built with ``autoreset=False``.
+        action_mask_in_obs: observations become ``Dict(observation=Box, action_mask=Box(int8))``.
+
+    Dead agents (``agent_alive`` False) leave ``agents`` on the step they die; agents that are merely
+    frozen stay. Action masks are always in ``infos[agent]["action_mask"]`` (fresh ``int8`` arrays).
+    """
+
+    def __init__(self, env: BatchedMultiAgentEnv, action_mask_in_obs: bool = False) -> None:
+        if env.num_envs != 1:
+            raise ValueError(f"ParallelEnvAdapter needs a single-copy env, got num_envs={env.num_envs}")
+        if env.autoreset:
+            raise ValueError("ParallelEnvAdapter needs an env built with autoreset=False")
+        if action_mask_in_obs and not env.discrete:
+            raise ValueError(f"{env.env_name}: action_mask_in_obs=True needs a discrete action space")
+        self.core = env
+        self.metadata = {**type(env).metadata, "is_parallelizable": True}
+        self.render_mode = env.render_mode
+        self.possible_agents = list(env.possible_agents)
+        self.agents: list[str] = []
+        self.action_mask_in_obs = bool(action_mask_in_obs)
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        if self.action_mask_in_obs:
+            mask_space = spaces.Box(0, 1, (env.n_actions,), np.int8)
+            obs_space: spaces.Space = spaces.Dict({"observation": env.observation_space, "action_mask": mask_space})
+        else:
+            obs_space = env.observation_space
+        self.observation_spaces = {a: obs_space for a in self.possible_agents}
+        self.action_spaces = {a: env.action_space for a in self.possible_agents}
+        self.state_space = env.state_space
+        self._last: Step | None = None
+        self._window = None
+
+    # spaces are cached objects: the same one on every call
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self.observation_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self.action_spaces[agent]
+
+    @property
+    def unwrapped(self) -> ParallelEnvAdapter:
+        return self
+
+    @property
+    def max_cycles(self) -> int:
+        """Alias of the task's ``episode_limit``."""
+        return self.core.episode_limit
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self.core.episode_limit = int(value)
+
+    @property
+    def num_agents(self) -> int:
+        return len(self.agents)
+
+    @property
+    def max_num_agents(self) -> int:
+        return len(self.possible_agents)
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        step = self.core.reset(seed=seed, options=options)
+        self._last = step
+        self.agents = [a for a, alive in zip(self.possible_agents, step.agent_alive[0]) if alive]
+        return self._observations(step, self.agents), self._infos(step, self.agents)
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError(f"{self.core.env_name}: step() called with no live agents; call reset()")
+        assert self._last is not None
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"{self.core.env_name}: no action given for live agent(s) {missing}")
+        core = self.core
+        if core.discrete:
+            joint = np.argmax(self._last.avail_actions[0], axis=-1).astype(np.int64)  # dead: their no-op
+            for agent in self.agents:
+                joint[self._index[agent]] = _as_discrete_action(core.env_name, agent, actions[agent])
+            joint = joint[None]
+        else:
+            joint = np.zeros((1, core.n_agents, *core.action_space.shape), dtype=np.float32)
+            for agent in self.agents:
+                value = np.asarray(actions[agent], dtype=np.float32)
+                if value.shape != core.action_space.shape:
+                    raise ValueError(
+                        f"{core.env_name}: action of agent {agent!r} must have shape {core.action_space.shape}, got {value.shape}"
+                    )
+                joint[0, self._index[agent]] = value
+        step = core.step(joint)
+        self._last = step
+        live = self.agents
+        ended = bool(step.terminated[0] or step.truncated[0])
+        reward = float(step.reward[0])
+        rewards = {a: reward for a in live}
+        terminations = {a: bool(step.terminated[0]) or not bool(step.agent_alive[0, self._index[a]]) for a in live}
+        truncations = {a: bool(step.truncated[0]) for a in live}
+        observations = self._observations(step, live)
+        infos = self._infos(step, live)
+        if ended:
+            self.agents = []
+        else:
+            self.agents = [a for a in live if not terminations[a]]
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        if self._last is None:
+            raise RuntimeError(f"{self.core.env_name}: call reset() before state()")
+        return self._last.state[0].astype(np.float32, copy=True)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            warnings.warn(f"{self.core.env_name}: render() called with render_mode=None; nothing drawn", stacklevel=2)
+            return None
+        frame = self.core.render_rgb(0)
+        if self.render_mode == "rgb_array":
+            return frame
+        from depp_envs.core.render import HumanWindow
+
+        if self._window is None:
+            self._window = HumanWindow(self.metadata.get("name", "depp"), self.metadata.get("render_fps", 10))
+        self._window.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+        self.core.close()
+
+    # ------------------------------------------------------------------ helpers
+    def _observations(self, step: Step, agents: list[str]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for a in agents:
+            i = self._index[a]
+            obs = step.obs[0, i].copy()
+            if self.action_mask_in_obs:
+                out[a] = {"observation": obs, "action_mask": step.avail_actions[0, i].astype(np.int8)}
+            else:
+                out[a] = obs
+        return out
+
+    def _infos(self, step: Step, agents: list[str]) -> dict[str, dict]:
+        shared = {k: _scalar(v[0]) for k, v in step.info.items() if not k.startswith("final_") and np.ndim(v) == 1}
+        infos = {}
+        for a in agents:
+            info = dict(shared)
+            if self.core.discrete:
+                info["action_mask"] = step.avail_actions[0, self._index[a]].astype(np.int8)
+            infos[a] = info
+        return infos
+
+
+def _scalar(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _as_discrete_action(env_name: str, agent: str, value: Any) -> int:
+    arr = np.asarray(value)
+    if arr.shape != () or arr.dtype.kind not in "iu":
+        raise ValueError(f"{env_name}: action of agent {agent!r} must be an integer scalar, got {value!r}")
+    return int(arr)
+
+
+def make_env_functions(
+    entry_point: str, *, continuous: bool = False, fixed: dict[str, Any] | None = None
+) -> tuple[Callable[..., ParallelEnvAdapter], Callable[..., Any], Callable[..., Any]]:
+    """Build a versioned module's ``parallel_env``, ``raw_env`` and ``env`` for one task class.
+
+    ``parallel_env(**kwargs)`` accepts the task's configuration keys plus ``render_mode``,
+    ``max_cycles``, ``action_mask_in_obs`` and ``invalid_action`` (default ``"noop"``).
+    """
+    defaults = dict(fixed or {})
+
+    def parallel_env(*, action_mask_in_obs: bool = False, invalid_action: str = "noop", **kwargs: Any) -> ParallelEnvAdapter:
+        core = build_single_copy(entry_point, invalid_action=invalid_action, **{**defaults, **kwargs})
+        return ParallelEnvAdapter(core, action_mask_in_obs=action_mask_in_obs)
+
+    def raw_env(**kwargs: Any) -> Any:
+        return parallel_to_aec(parallel_env(**kwargs))
+
+    def env(**kwargs: Any) -> Any:
+        aec = raw_env(**kwargs)
+        aec = wrappers.ClipOutOfBoundsWrapper(aec) if continuous else wrappers.AssertOutOfBoundsWrapper(aec)
+        return wrappers.OrderEnforcingWrapper(aec)
+
+    parallel_env.__doc__ = f"PettingZoo ParallelEnv of {entry_point} (one copy)."
+    raw_env.__doc__ = f"AEC env of {entry_point}: parallel_to_aec(parallel_env(**kwargs))."
+    env.__doc__ = f"Wrapped AEC env of {entry_point}: bounds check + order enforcing."
+    return parallel_env, raw_env, env

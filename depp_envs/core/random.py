@@ -1,0 +1,93 @@
+"""Per-copy random streams that can be drawn from for all copies at once.
+
+Every copy ``j`` of a batched environment owns its own ``numpy.random.Generator``
+(seeded with ``seed + j``, interfaces.md §9). Calling B generators one by one on every step
+would put a Python loop over environments in the hot path, so each copy's generator fills a
+private block of uniforms ahead of time and the block is consumed by vectorised slicing. A
+copy's stream depends only on its own seed and its own consumption, never on the batch size
+or on the other copies, so copy ``j`` of a ``B = 64`` batch reproduces a ``B = 1`` run seeded
+with ``seed + j`` bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_BUFFER_ELEMENTS = 1 << 22  # total float64 numbers held per stream across all copies (32 MiB)
+
+
+class CopyStreams:
+    """Buffered uniform streams, one ``numpy.random.Generator`` per environment copy.
+
+    Args:
+        num_envs: number of copies B.
+        block: numbers buffered per copy; by default sized so that all copies together
+            hold about four million numbers (at least 64, at most 4096 per copy).
+    """
+
+    def __init__(self, num_envs: int, block: int | None = None) -> None:
+        if block is None:
+            block = int(np.clip(_BUFFER_ELEMENTS // max(num_envs, 1), 64, 4096))
+        self.num_envs = num_envs
+        self.block = block
+        self.generators: list[np.random.Generator] = []
+        self._buffer = np.empty((num_envs, block), dtype=np.float64)
+        self._position = np.full(num_envs, block, dtype=np.int64)
+        self._aligned = True  # all positions equal: draws for all copies are a plain slice
+
+    def seed(self, seeds: np.ndarray | list[int] | list[np.random.SeedSequence]) -> None:
+        """Re-create every copy's generator, one seed (int or SeedSequence) per copy."""
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: expected {self.num_envs} seeds, got {len(seeds)}")
+        self.generators = [np.random.default_rng(s) for s in seeds]
+        self._position[:] = self.block
+        self._aligned = True
+
+    def _refill(self, copies: np.ndarray) -> None:
+        for j in copies.tolist():
+            self._buffer[j] = self.generators[j].random(self.block)
+        self._position[copies] = 0
+
+    def uniform(self, k: int) -> np.ndarray:
+        """Return ``[B, k]`` uniforms in [0, 1), k from each copy's stream (a view, read it at once)."""
+        if k > self.block:
+            raise ValueError(f"uniform: k={k} exceeds the stream block of {self.block}")
+        if self._aligned:
+            p = int(self._position[0])
+            if p + k > self.block:
+                self._refill(np.arange(self.num_envs))
+                p = 0
+            self._position += k
+            return self._buffer[:, p : p + k]
+        return self.uniform_for(np.arange(self.num_envs), k)
+
+    def uniform_for(self, copies: np.ndarray, k: int) -> np.ndarray:
+        """Return ``[len(copies), k]`` uniforms, k from the stream of each listed copy."""
+        if k > self.block:
+            raise ValueError(f"uniform_for: k={k} exceeds the stream block of {self.block}")
+        copies = np.asarray(copies, dtype=np.int64)
+        if copies.size == 0:
+            return np.empty((0, k), dtype=np.float64)
+        starts = self._position[copies]
+        short = copies[starts + k > self.block]
+        if short.size:
+            self._refill(short)
+            starts = self._position[copies]
+        out = self._buffer[copies[:, None], starts[:, None] + np.arange(k)]
+        self._position[copies] = starts + k
+        if copies.size != self.num_envs:
+            self._aligned = False
+        elif not self._aligned:
+            self._aligned = bool(np.all(self._position == self._position[0]))
+        return out
+
+
+def copy_seeds(seed: int | None, num_envs: int) -> list:
+    """Seeds for B copies: ``seed + j`` (interfaces.md §9), or fresh entropy when seed is None."""
+    if seed is None:
+        return np.random.SeedSequence().spawn(num_envs)
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ValueError(f"seed must be an int or None, got {seed!r}")
+    if seed < 0:
+        raise ValueError(f"seed must be non-negative, got {seed}")
+    return [int(seed) + j for j in range(num_envs)]

@@ -1,0 +1,95 @@
+"""One ``register()`` call puts a task in the PettingZoo registry (parallel and AEC) and the
+Gymnasium registry under the same id (interfaces.md §2, §5)."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import pettingzoo
+
+from depp_envs.core.batched import BatchedMultiAgentEnv
+from depp_envs.core.parallel import ParallelEnvAdapter, load_entry_point
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """A registered task: its id, batched class, versioned module and fixed keyword arguments."""
+
+    env_id: str
+    entry_point: str
+    module: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+
+_TASKS: dict[str, TaskSpec] = {}
+
+# namespace of an id -> the package whose import registers it
+_NAMESPACE_PACKAGES = {"depp": "depp_envs", "matrix_games": "matrix_games"}
+
+
+def register(env_id: str, *, entry_point: str, module: str, kwargs: dict[str, Any] | None = None, description: str = "") -> None:
+    """Register ``env_id`` in both registries.
+
+    Args:
+        env_id: ``namespace/Name-vN``, e.g. ``depp/DiscretePP-v0``.
+        entry_point: ``"package.module:Class"`` of the ``BatchedMultiAgentEnv``.
+        module: the PettingZoo-style versioned module exposing ``parallel_env`` and ``env``.
+        kwargs: fixed configuration of this id (users may override any key).
+        description: one line for ``depp envs``.
+    """
+    fixed = dict(kwargs or {})
+    spec = TaskSpec(env_id, entry_point, module, fixed, description)
+    _TASKS[env_id] = spec
+    pettingzoo.register("parallel", env_id, entry_point=f"{module}:parallel_env", kwargs=dict(fixed))
+    pettingzoo.register("aec", env_id, entry_point=f"{module}:env", kwargs=dict(fixed))
+    if env_id in gymnasium.registry:
+        del gymnasium.registry[env_id]
+    gymnasium.register(
+        env_id,
+        entry_point="depp_envs.core.gym_adapter:make_gym_env",
+        kwargs={"batched_entry_point": entry_point, **fixed},
+        disable_env_checker=False,
+    )
+
+
+def task_spec(env_id: str) -> TaskSpec:
+    """The spec of a registered id, importing its package first (``matrix_games/...`` too)."""
+    if env_id not in _TASKS:
+        namespace = env_id.split("/", 1)[0] if "/" in env_id else ""
+        package = _NAMESPACE_PACKAGES.get(namespace)
+        if package is not None:
+            importlib.import_module(package)
+    if env_id not in _TASKS:
+        known = ", ".join(sorted(_TASKS))
+        raise ValueError(f"unknown env id {env_id!r}; registered ids: {known}")
+    return _TASKS[env_id]
+
+
+def registered_ids() -> list[str]:
+    """All registered ids (importing both env packages first)."""
+    for package in _NAMESPACE_PACKAGES.values():
+        importlib.import_module(package)
+    return sorted(_TASKS)
+
+
+def make(env_id: str, **kwargs: Any) -> ParallelEnvAdapter:
+    """The PettingZoo ParallelEnv of a registered id; any configuration key may be overridden."""
+    spec = task_spec(env_id)
+    module = importlib.import_module(spec.module)
+    return module.parallel_env(**{**spec.kwargs, **kwargs})
+
+
+def make_batched(env_id: str, num_envs: int = 1, seed: int | None = None, **kwargs: Any) -> BatchedMultiAgentEnv:
+    """The batched core of a registered id with ``num_envs`` copies, reset with ``seed`` on first use.
+
+    ``seed`` is stored and applied by the first ``reset()`` call that passes no seed of its own.
+    """
+    spec = task_spec(env_id)
+    env = load_entry_point(spec.entry_point)(num_envs=num_envs, **{**spec.kwargs, **kwargs})
+    if seed is not None:
+        env.seed(seed)
+    return env

@@ -1,0 +1,75 @@
+"""pygame-ce drawing helpers shared by every task's renderer.
+
+pygame is imported lazily, only when something is drawn, so the environments import and run
+without the ``render`` extra. Install it with ``pip install "depp-marl[render]"`` (pygame-ce).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+
+def import_pygame() -> Any:
+    """Import pygame (provided by pygame-ce) or explain how to install it."""
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        import pygame
+    except ImportError as error:  # pragma: no cover - depends on the install
+        raise ImportError('rendering needs pygame-ce: pip install "depp-marl[render]"') from error
+    return pygame
+
+
+def new_canvas(width: int, height: int, background: tuple[int, int, int] = (255, 255, 255)) -> Any:
+    """An off-screen pygame Surface filled with ``background``."""
+    pygame = import_pygame()
+    surface = pygame.Surface((int(width), int(height)))
+    surface.fill(background)
+    return surface
+
+
+def canvas_to_rgb(surface: Any) -> np.ndarray:
+    """The Surface as an ``H x W x 3`` uint8 array (pygame stores W x H)."""
+    pygame = import_pygame()
+    return np.ascontiguousarray(np.transpose(pygame.surfarray.array3d(surface), (1, 0, 2)), dtype=np.uint8)
+
+
+def draw_text(surface: Any, text: str, center: tuple[float, float], size: int = 18, color: tuple[int, int, int] = (0, 0, 0)) -> None:
+    """Draw ``text`` centred at ``center`` with pygame's default font."""
+    pygame = import_pygame()
+    if not pygame.font.get_init():
+        pygame.font.init()
+    font = pygame.font.Font(None, size)
+    image = font.render(text, True, color)
+    surface.blit(image, image.get_rect(center=(int(center[0]), int(center[1]))))
+
+
+class HumanWindow:
+    """A lazily created pygame window showing ``H x W x 3`` frames at ``fps``."""
+
+    def __init__(self, title: str, fps: int) -> None:
+        self.title = title
+        self.fps = int(fps)
+        self._screen = None
+        self._clock = None
+
+    def show(self, frame: np.ndarray) -> None:
+        pygame = import_pygame()
+        height, width = frame.shape[:2]
+        if self._screen is None:
+            pygame.display.init()
+            pygame.display.set_caption(self.title)
+            self._screen = pygame.display.set_mode((width, height))
+            self._clock = pygame.time.Clock()
+        pygame.surfarray.blit_array(self._screen, np.transpose(frame, (1, 0, 2)))
+        pygame.event.pump()
+        pygame.display.flip()
+        self._clock.tick(self.fps)
+
+    def close(self) -> None:
+        if self._screen is not None:
+            pygame = import_pygame()
+            pygame.display.quit()
+            self._screen = None

@@ -1,0 +1,28 @@
+"""One-step cooperative matrix games: the paper's non-monotonic game, its shaped versions and the
+classic climbing and penalty games, as batched environments registered in PettingZoo and Gymnasium.
+
+    >>> import gymnasium as gym
+    >>> env = gym.make("matrix_games:matrix_games/NonMonotonic-v0")
+"""
+
+from depp_envs.core.registration import register
+from matrix_games.env import MatrixGame
+from matrix_games.payoffs import NAMED_PAYOFFS, as_payoff_table, optimal_joint_actions, penalty_game
+
+_ENTRY = "matrix_games.env:MatrixGame"
+_MODULE = "matrix_games.matrix_game_v0"
+
+#: id -> (fixed keyword arguments, description)
+MATRIX_GAME_IDS = {
+    "matrix_games/NonMonotonic-v0": ({"payoff": "nonmonotonic"}, "Hu et al. Table 1 non-monotonic game, optimum (0,0)=12"),
+    "matrix_games/NonMonotonicShaped-v0": ({"payoff": "nonmonotonic_shaped"}, "non-monotonic game with -12 reshaped to -0.5"),
+    "matrix_games/NonMonotonicMild-v0": ({"payoff": "nonmonotonic_mild"}, "pymarl2's shipped table (-0.1 off the optimum)"),
+    "matrix_games/Climbing-v0": ({"payoff": "climbing"}, "Claus & Boutilier climbing game, optimum (0,0)=11"),
+    "matrix_games/Penalty-v0": ({"payoff": "penalty"}, "Claus & Boutilier penalty game, k=-100 by default (k=...)"),
+    "matrix_games/Custom-v0": ({}, "any 2- to 4-agent payoff table: payoff=[[...]]"),
+}
+
+for _env_id, (_kwargs, _description) in MATRIX_GAME_IDS.items():
+    register(_env_id, entry_point=_ENTRY, module=_MODULE, kwargs=_kwargs, description=_description)
+
+__all__ = ["MATRIX_GAME_IDS", "NAMED_PAYOFFS", "MatrixGame", "as_payoff_table", "optimal_joint_actions", "penalty_game"]
