@@ -19,7 +19,7 @@ MATRIX_GAME_IDS = {
     "matrix_games/NonMonotonicMild-v0": ({"payoff": "nonmonotonic_mild"}, "pymarl2's shipped table (-0.1 off the optimum)"),
     "matrix_games/Climbing-v0": ({"payoff": "climbing"}, "Claus & Boutilier climbing game, optimum (0,0)=11"),
     "matrix_games/Penalty-v0": ({"payoff": "penalty"}, "Claus & Boutilier penalty game, k=-100 by default (k=...)"),
-    "matrix_games/Custom-v0": ({}, "any 2- to 4-agent payoff table: payoff=[[...]]"),
+    "matrix_games/Custom-v0": ({"payoff": None}, "any 2- to 4-agent payoff table: payoff=[[...]]"),
 }
 
 for _env_id, (_kwargs, _description) in MATRIX_GAME_IDS.items():

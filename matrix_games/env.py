@@ -36,7 +36,7 @@ class MatrixGame(BatchedMultiAgentEnv):
 
     def __init__(
         self,
-        payoff: str | list | np.ndarray = "nonmonotonic",
+        payoff: str | list | np.ndarray | None = "nonmonotonic",
         *,
         k: float | None = None,
         num_envs: int = 1,
@@ -48,6 +48,8 @@ class MatrixGame(BatchedMultiAgentEnv):
         render_mode: str | None = None,
     ) -> None:
         limit = resolve_episode_limit(episode_limit, max_cycles, default=1)
+        if payoff is None:
+            raise ValueError("matrix_game: payoff is required (matrix_games/Custom-v0): pass payoff=[[...], ...], one axis per agent")
         self.payoff_table = as_payoff_table(payoff, k=k)
         self.payoff_table.flags.writeable = False
         self.optimal_joint_actions = optimal_joint_actions(self.payoff_table)

@@ -61,8 +61,7 @@ def resolve_episode_limit(episode_limit: int | None, max_cycles: int | None, def
     """Merge ``episode_limit`` and its PettingZoo alias ``max_cycles``; both given must agree."""
     if episode_limit is not None and max_cycles is not None and episode_limit != max_cycles:
         raise ValueError(
-            f"episode_limit={episode_limit} and max_cycles={max_cycles} disagree; "
-            "max_cycles is an alias of episode_limit, give one of them"
+            f"episode_limit={episode_limit} and max_cycles={max_cycles} disagree; max_cycles is an alias of episode_limit, give one of them"
         )
     value = episode_limit if episode_limit is not None else max_cycles
     if value is None:
@@ -121,13 +120,9 @@ class BatchedMultiAgentEnv(abc.ABC):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"{self.env_name}: num_envs must be a positive int, got {num_envs!r}")
         if invalid_action not in INVALID_ACTION_MODES:
-            raise ValueError(
-                f"{self.env_name}: invalid_action must be one of {INVALID_ACTION_MODES}, got {invalid_action!r}"
-            )
+            raise ValueError(f"{self.env_name}: invalid_action must be one of {INVALID_ACTION_MODES}, got {invalid_action!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"{self.env_name}: render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}"
-            )
+            raise ValueError(f"{self.env_name}: render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
             raise TypeError("observation_space must be a 1-D Box")
         if not isinstance(state_space, spaces.Box) or len(state_space.shape) != 1:

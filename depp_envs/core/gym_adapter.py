@@ -98,16 +98,12 @@ class JointActionEnv(_SingleCopyGymEnv):
         super().__init__(env, render_mode=render_mode, **env_kwargs)
         core = self.core
         obs = core.observation_space
-        self.observation_space = spaces.Box(
-            np.tile(obs.low, (core.n_agents, 1)), np.tile(obs.high, (core.n_agents, 1)), dtype=np.float32
-        )
+        self.observation_space = spaces.Box(np.tile(obs.low, (core.n_agents, 1)), np.tile(obs.high, (core.n_agents, 1)), dtype=np.float32)
         if core.discrete:
             self.action_space = spaces.MultiDiscrete([core.n_actions] * core.n_agents)
         else:
             act = core.action_space
-            self.action_space = spaces.Box(
-                np.tile(act.low, (core.n_agents, 1)), np.tile(act.high, (core.n_agents, 1)), dtype=np.float32
-            )
+            self.action_space = spaces.Box(np.tile(act.low, (core.n_agents, 1)), np.tile(act.high, (core.n_agents, 1)), dtype=np.float32)
         self.state_space = core.state_space
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
@@ -116,9 +112,8 @@ class JointActionEnv(_SingleCopyGymEnv):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         arr = np.asarray(action)
-        if self.core.discrete:
-            if arr.shape != (self.n_agents,):
-                raise ValueError(f"{self.core.env_name}: joint action must have shape ({self.n_agents},), got {arr.shape}")
+        if self.core.discrete and arr.shape != (self.n_agents,):
+            raise ValueError(f"{self.core.env_name}: joint action must have shape ({self.n_agents},), got {arr.shape}")
         step = self.core.step(arr[None])
         self._last = step
         if self.render_mode == "human":
@@ -136,9 +131,7 @@ class JointActionEnv(_SingleCopyGymEnv):
         info: dict[str, Any] = {"state": step.state[0].astype(np.float32, copy=True)}
         if self.core.discrete:
             info["action_mask"] = step.avail_actions[0].astype(np.int8)
-        info["agent_infos"] = {
-            a: {**scalars, "alive": bool(step.agent_alive[0, i])} for i, a in enumerate(self.possible_agents)
-        }
+        info["agent_infos"] = {a: {**scalars, "alive": bool(step.agent_alive[0, i])} for i, a in enumerate(self.possible_agents)}
         info.update(scalars)
         return info
 
