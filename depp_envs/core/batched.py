@@ -162,6 +162,11 @@ class BatchedMultiAgentEnv(abc.ABC):
         self._episode_return = np.zeros(B, dtype=np.float64)
         self._needs_reset = np.ones(B, dtype=bool)
         self._all_copies = np.arange(B)
+        self._copy_index = np.arange(B)[:, None]
+        self._agent_index = np.arange(N)[None, :]
+        self._none_invalid = np.zeros((B, N), dtype=bool)
+        self._none_invalid.flags.writeable = False
+        self._zero_invalid_counts = np.zeros(B, dtype=np.int64)
         # two streams per copy: one for dynamics, one for resets (so draws stay aligned across copies)
         self.random = CopyStreams(B)
         self.reset_random = CopyStreams(B)
@@ -229,7 +234,7 @@ class BatchedMultiAgentEnv(abc.ABC):
         self._episode_return += reward
         self._write_observations(None)
         done = terminated | truncated
-        info["invalid_actions"] = invalid.sum(axis=1)
+        info["invalid_actions"] = self._zero_invalid_counts.copy() if invalid is self._none_invalid else invalid.sum(axis=1)
         info["episode_return"] = self._episode_return.copy()
         info["episode_length"] = self.step_count.copy()
         if done.any():
@@ -275,26 +280,27 @@ class BatchedMultiAgentEnv(abc.ABC):
                 raise ValueError(f"{self.env_name}: actions must have shape (num_envs={B}, n_agents={N}), got {arr.shape}")
             if arr.dtype.kind not in "iu":
                 raise ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {arr.dtype}")
-            bad = (arr < 0) | (arr >= self.n_actions)
-            if bad.any():
+            if arr.size and (arr.min() < 0 or arr.max() >= self.n_actions):
+                bad = (arr < 0) | (arr >= self.n_actions)
                 b, n = (int(i) for i in np.argwhere(bad)[0])
                 raise ValueError(
                     f"{self.env_name}: action {int(arr[b, n])} of agent {self.possible_agents[n]!r} (copy {b}) "
                     f"is out of range; actions are 0..{self.n_actions - 1}"
                 )
             arr = arr.astype(np.int64, copy=False)
-            ok = np.take_along_axis(self._avail, arr[:, :, None], axis=2)[:, :, 0]
+            ok = self._avail[self._copy_index, self._agent_index, arr]
+            if ok.all():
+                return arr, self._none_invalid
             invalid = ~ok
-            if invalid.any():
-                if self.invalid_action == "raise":
-                    b, n = (int(i) for i in np.argwhere(invalid)[0])
-                    mask = self._avail[b, n].astype(np.int8).tolist()
-                    raise ValueError(
-                        f"{self.env_name}: action {int(arr[b, n])} of agent {self.possible_agents[n]!r} (copy {b}) "
-                        f"is unavailable; available-action mask {mask}. Mask actions, or build the env "
-                        "with invalid_action='noop' to execute the fallback instead"
-                    )
-                arr = np.where(invalid, self._fallback_actions(), arr)
+            if self.invalid_action == "raise":
+                b, n = (int(i) for i in np.argwhere(invalid)[0])
+                mask = self._avail[b, n].astype(np.int8).tolist()
+                raise ValueError(
+                    f"{self.env_name}: action {int(arr[b, n])} of agent {self.possible_agents[n]!r} (copy {b}) "
+                    "is unavailable; available-action mask "
+                    f"{mask}. Mask actions, or build the env with invalid_action='noop' to execute the fallback instead"
+                )
+            arr = np.where(invalid, self._fallback_actions(), arr)
             return arr, invalid
         d = self.action_space.shape
         if arr.shape != (B, N, *d):
@@ -314,7 +320,7 @@ class BatchedMultiAgentEnv(abc.ABC):
                     f"is outside [{low.min()}, {high.max()}]; pass clip_actions=True to clip instead"
                 )
             arr = np.clip(arr, low, high)
-        return arr, np.zeros((B, N), dtype=bool)
+        return arr, self._none_invalid
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(num_envs={self.num_envs}, n_agents={self.n_agents})"
