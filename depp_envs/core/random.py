@@ -3,10 +3,12 @@
 Every copy ``j`` of a batched environment owns its own ``numpy.random.Generator``
 (seeded with ``seed + j``, interfaces.md §9). Calling B generators one by one on every step
 would put a Python loop over environments in the hot path, so each copy's generator fills a
-private block of uniforms ahead of time and the block is consumed by vectorised slicing. A
-copy's stream depends only on its own seed and its own consumption, never on the batch size
-or on the other copies, so copy ``j`` of a ``B = 64`` batch reproduces a ``B = 1`` run seeded
-with ``seed + j`` bit for bit.
+private block of uniforms ahead of time and the block is consumed by vectorised slicing. When a
+draw needs more numbers than a copy has left, the unread tail moves to the front of the block and
+the generator fills the rest, so a copy reads exactly its generator's sequence of numbers, in
+order, whatever the block size. A copy's stream therefore depends only on its own seed and its
+own consumption, never on the batch size or on the other copies: copy ``j`` of a ``B = 64``
+batch reproduces a ``B = 1`` run seeded with ``seed + j`` bit for bit.
 """
 
 from __future__ import annotations
@@ -23,15 +25,19 @@ class CopyStreams:
         num_envs: number of copies B.
         block: numbers buffered per copy; by default sized so that all copies together
             hold about four million numbers (at least 64, at most 4096 per copy).
+        dtype: float64 (default) or float32 uniforms (``Generator.random(dtype=...)``).
     """
 
-    def __init__(self, num_envs: int, block: int | None = None) -> None:
+    def __init__(self, num_envs: int, block: int | None = None, dtype: type = np.float64) -> None:
         if block is None:
             block = int(np.clip(_BUFFER_ELEMENTS // max(num_envs, 1), 64, 4096))
+        if np.dtype(dtype) not in (np.dtype(np.float64), np.dtype(np.float32)):
+            raise ValueError(f"CopyStreams: dtype must be float64 or float32, got {dtype}")
         self.num_envs = num_envs
         self.block = block
+        self.dtype = np.dtype(dtype)
         self.generators: list[np.random.Generator] = []
-        self._buffer = np.empty((num_envs, block), dtype=np.float64)
+        self._buffer = np.empty((num_envs, block), dtype=self.dtype)
         self._position = np.full(num_envs, block, dtype=np.int64)
         self._aligned = True  # all positions equal: draws for all copies are a plain slice
 
@@ -44,8 +50,14 @@ class CopyStreams:
         self._aligned = True
 
     def _refill(self, copies: np.ndarray) -> None:
+        """Move each listed copy's unread tail to the front of its block and fill the rest."""
         for j in copies.tolist():
-            self._buffer[j] = self.generators[j].random(self.block)
+            row = self._buffer[j]
+            p = int(self._position[j])
+            rest = self.block - p
+            if rest:
+                row[:rest] = row[p:].copy()
+            self.generators[j].random(dtype=self.dtype, out=row[rest:])
         self._position[copies] = 0
 
     def uniform(self, k: int) -> np.ndarray:

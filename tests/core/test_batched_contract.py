@@ -195,15 +195,26 @@ def test_resolve_episode_limit():
         resolve_episode_limit(0, None, 200)
 
 
-def test_copy_streams_match_plain_generators():
+def test_copy_streams_read_each_generator_in_order_across_refills():
     streams = CopyStreams(3, block=64)
     streams.seed([11, 12, 13])
-    drawn = np.concatenate([streams.uniform(5).copy() for _ in range(30)], axis=1)  # crosses refills
-    # each copy's numbers are the generator's numbers, block by block
+    drawn = np.concatenate([streams.uniform(7).copy() for _ in range(30)], axis=1)  # 210 numbers: 3 refills
     for j, seed in enumerate([11, 12, 13]):
-        rng = np.random.default_rng(seed)
-        expected = np.concatenate([rng.random(64)[:60] for _ in range(3)])[:150]
-        np.testing.assert_array_equal(drawn[j], expected)
+        np.testing.assert_array_equal(drawn[j], np.random.default_rng(seed).random(210))
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_copy_streams_do_not_depend_on_the_block_size(dtype):
+    pattern = [5, 64, 1, 33, 17, 64, 2, 9] * 6
+    sequences = []
+    for block in (64, 100, 4096):
+        streams = CopyStreams(2, block=block, dtype=dtype)
+        streams.seed([4, 5])
+        sequences.append(np.concatenate([streams.uniform(k).copy() for k in pattern], axis=1))
+        assert sequences[-1].dtype == dtype
+    np.testing.assert_array_equal(sequences[0], sequences[1])
+    np.testing.assert_array_equal(sequences[0], sequences[2])
+    np.testing.assert_array_equal(sequences[0][1], np.random.default_rng(5).random(sum(pattern), dtype=dtype))
 
 
 def test_copy_streams_partial_draws_keep_each_copy_independent():
