@@ -1,4 +1,12 @@
 """depp-marl baselines: SB3-compatible cooperative MARL algorithms (IQL, VDN, QMIX, ...).
 
-The algorithms arrive with later issues; for now the package carries the ``depp`` command line.
+    from baselines import QMIX
+    model = QMIX.from_preset("qmix", env="depp/Battle-3m-v0", seed=0)
+    model.learn(200_000)
+
+The ``depp`` command line (``baselines.cli``) trains, evaluates and reproduces the paper's matrix games.
 """
+
+from baselines.algos import ALGOS, IQL, QMIX, VDN, make_algo
+
+__all__ = ["ALGOS", "IQL", "QMIX", "VDN", "make_algo"]

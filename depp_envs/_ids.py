@@ -2,4 +2,55 @@
 
 from depp_envs.core.registration import register
 
-__all__ = ["register"]
+# ---------------------------------------------------------------- Discrete Predator-Prey
+_DPP_ENTRY = "depp_envs.predator_prey.env:DiscretePredatorPrey"
+_DPP_MODULE = "depp_envs.discrete_pp_v0"
+
+#: id -> (fixed keyword arguments, description)
+DISCRETE_PP_IDS = {
+    "depp/DiscretePP-v0": ({"preset": "pymarl2"}, "Discrete PP, pymarl2 setting: miscapture punishment 0 (DCG Fig. 2a)"),
+    "depp/DiscretePP-punish-v0": ({"preset": "pred_prey_punish"}, "Discrete PP, punishment -2 (WQMIX pred_prey_punish, DCG Fig. 3)"),
+    "depp/DiscretePP-punish1-v0": ({"preset": "dcg_punish_1"}, "Discrete PP, punishment -1 (DCG Fig. 2b)"),
+    "depp/DiscretePP-punish1.25-v0": ({"preset": "dcg_punish_1_25"}, "Discrete PP, punishment -1.25 (DCG Fig. 2c)"),
+    "depp/DiscretePP-punish1.5-v0": ({"preset": "dcg_punish_1_5"}, "Discrete PP, punishment -1.5 (DCG Fig. 2d)"),
+}
+
+for _env_id, (_kwargs, _description) in DISCRETE_PP_IDS.items():
+    register(_env_id, entry_point=_DPP_ENTRY, module=_DPP_MODULE, kwargs=_kwargs, description=_description)
+
+__all__ = ["DISCRETE_PP_IDS", "register"]
+
+# ---- battle (depp_envs/battle, battle.md): one id per SMAC map of simulator part 1
+_BATTLE_MAPS = (
+    "3m", "8m", "25m", "2s3z", "3s5z", "5m_vs_6m", "8m_vs_9m", "10m_vs_11m", "27m_vs_30m",
+    "3s5z_vs_3s6z", "3s_vs_3z", "3s_vs_4z", "3s_vs_5z",
+)  # fmt: skip
+for _map in _BATTLE_MAPS:
+    register(
+        f"depp/Battle-{_map}-v0",
+        entry_point="depp_envs.battle.env:BattleEnv",
+        module="depp_envs.battle_v0",
+        kwargs={"map_name": _map},
+        description=f"SMAC map {_map} (micro battle, no StarCraft II)",
+    )
+
+# ---------------------------------------------------------------- Continuous Predator-Prey (issue 4)
+# FACMAC 3a / 6a / 9a with the heuristic prey; "-discrete" ids use the 5-action extension.
+_CPP_ENTRY = "depp_envs.continuous_pp.env:ContinuousPredatorPrey"
+_CPP_MODULE = "depp_envs.continuous_pp_v0"
+for _scenario, (_n, _m, _l) in {"3a": (3, 1, 2), "6a": (6, 2, 4), "9a": (9, 3, 6)}.items():
+    register(
+        f"depp/ContinuousPP-{_scenario}-v0",
+        entry_point=_CPP_ENTRY,
+        module=_CPP_MODULE,
+        kwargs={"scenario": _scenario, "action_mode": "continuous"},
+        description=f"FACMAC continuous predator-prey {_scenario}: {_n} predators, {_m} prey, {_l} landmarks; Box(-1, 1, (2,)) forces",
+    )
+    register(
+        f"depp/ContinuousPP-{_scenario}-discrete-v0",
+        entry_point=_CPP_ENTRY,
+        module=_CPP_MODULE,
+        kwargs={"scenario": _scenario, "action_mode": "discrete"},
+        description=f"continuous predator-prey {_scenario} with 5 discrete unit forces (extension, not comparable with FACMAC)",
+    )
+# ---------------------------------------------------------------- end Continuous Predator-Prey

@@ -1,0 +1,33 @@
+"""One file per algorithm; ``ALGOS`` maps CLI / preset names to classes."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from baselines.algos.iql import IQL
+from baselines.algos.qmix import QMIX
+from baselines.algos.vdn import VDN
+
+#: algorithm name -> class (later issues add qatten, qplex, ow_qmix, cw_qmix, vmix, lica, dop, riit)
+ALGOS: dict[str, type] = {"iql": IQL, "vdn": VDN, "qmix": QMIX}
+
+
+def algo_class(name: str) -> type:
+    """The class of algorithm ``name`` (case-insensitive)."""
+    key = name.lower()
+    if key not in ALGOS:
+        raise ValueError(f"unknown algorithm {name!r}; available: {', '.join(sorted(ALGOS))}")
+    return ALGOS[key]
+
+
+def make_algo(preset_or_algo: str, env: Any = None, **overrides: Any) -> Any:
+    """Build an algorithm from a preset name (``"qmix_matrix"``) or a plain algorithm name (``"qmix"``)."""
+    from baselines.configs import load_preset, preset_names
+
+    if preset_or_algo in preset_names():
+        preset = load_preset(preset_or_algo)
+        return algo_class(preset["algo"]).from_preset(preset_or_algo, env=env, **overrides)
+    return algo_class(preset_or_algo)(env=env, **overrides)
+
+
+__all__ = ["ALGOS", "IQL", "QMIX", "VDN", "algo_class", "make_algo"]

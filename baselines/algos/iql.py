@@ -1,0 +1,51 @@
+"""Independent Q-learning with recurrent agents and double-Q (algorithms.md §5.1).
+
+Hyperparameters (preset ``iql``): Adam lr 5e-4, batch 32 of a 5000-episode buffer, one-step
+targets, ε 1 -> 0.05 over 100k steps, GRU 64, target copy every 200 episodes, clip 10, γ 0.99.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from baselines.common.returns import td_lambda_targets
+from baselines.common.value_based import ValueDecompositionAlgorithm
+
+
+class IQL(ValueDecompositionAlgorithm):
+    """Each agent's utility ``Q_i(τ^i, u^i)`` (shared network) regressed on the team reward."""
+
+    algo_name = "iql"
+    mixer = None
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 5e-4,
+        *,
+        batch_size: int = 32,
+        td_lambda: float = 0.0,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(policy, env, learning_rate, batch_size=batch_size, td_lambda=td_lambda, **kwargs)
+
+    def train(self) -> None:
+        """One gradient step; the per-agent loss is averaged over valid agent-steps."""
+        policy = self.policy
+        batch = self.replay_buffer.sample(self.batch_size)
+        mask = batch.mask  # [B, T]
+        n = self.n_agents
+
+        qs = policy.unroll(batch.obs, batch.actions)  # [B, T+1, N, A]
+        chosen = qs[:, :-1].gather(3, batch.actions[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]
+
+        target_qs = self.double_q_targets(batch, qs)  # [B, T+1, N]  Q̄_i(τ_{t}, ū_{t})
+        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_qs, self.gamma, self.td_lambda)  # [B, T, N]  y_t^i
+
+        agent_mask = mask.unsqueeze(-1).expand_as(chosen)  # [B, T, N]
+        td_error = (chosen - targets) * agent_mask
+        loss = 0.5 * (td_error**2).sum() / (n * mask.sum())  # ½ Σ m (Q_i - y^i)² / (n Σ m)
+
+        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
+        self.log_train(loss, td_error, agent_mask, chosen.detach(), targets, grad_norm)

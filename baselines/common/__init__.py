@@ -1,0 +1,1 @@
+"""What every algorithm shares: base class, buffers, collector, targets, exploration, evaluation, adapters."""

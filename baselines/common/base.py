@@ -1,0 +1,494 @@
+"""``MultiAgentAlgorithm``: the SB3 surface of every algorithm (interfaces.md §10).
+
+It subclasses SB3's ``BaseAlgorithm`` directly and provides, once for all algorithms: env
+wrapping (batched env, registered id, PettingZoo ParallelEnv or factory), seeding, the learning
+loop of algorithms.md §6 (collect ``n_envs`` episodes -> insert -> train), callbacks in SB3's
+order, logging, atomic ``save`` and a ``load`` that checks the env against the saved sizes.
+Subclasses define ``_setup_model`` (policy, buffers), ``_collect_iteration`` hooks and ``train``.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import sys
+import time
+from collections import deque
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common import utils
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.save_util import load_from_zip_file, recursive_setattr
+from stable_baselines3.common.type_aliases import MaybeCallback
+from stable_baselines3.common.utils import safe_mean
+
+from baselines.common.adapters import to_batched
+from depp_envs.core.batched import BatchedMultiAgentEnv
+
+SelfMultiAgentAlgorithm = TypeVar("SelfMultiAgentAlgorithm", bound="MultiAgentAlgorithm")
+
+
+class NonFiniteLossError(FloatingPointError):
+    """Raised when a loss or gradient norm is NaN or infinite; parameters are left as they were."""
+
+
+def joint_spaces(env: BatchedMultiAgentEnv) -> tuple[spaces.Box, spaces.Space]:
+    """The joint observation ``Box(n_agents, O)`` and action ``MultiDiscrete([A]*n)`` / ``Box(n_agents, d)`` spaces."""
+    N = env.n_agents
+    box = env.observation_space
+    low = np.broadcast_to(np.asarray(box.low, dtype=np.float32), (N, env.obs_dim)).copy()
+    high = np.broadcast_to(np.asarray(box.high, dtype=np.float32), (N, env.obs_dim)).copy()
+    obs = spaces.Box(low, high, (N, env.obs_dim), np.float32)
+    if env.discrete:
+        act: spaces.Space = spaces.MultiDiscrete([env.n_actions] * N)
+    else:
+        a = env.action_space
+        act = spaces.Box(
+            np.broadcast_to(a.low, (N, *a.shape)).copy(), np.broadcast_to(a.high, (N, *a.shape)).copy(), (N, *a.shape), np.float32
+        )
+    return obs, act
+
+
+def make_env(env: Any, n_envs: int = 1, env_kwargs: dict[str, Any] | None = None) -> BatchedMultiAgentEnv:
+    """A batched env from a ``BatchedMultiAgentEnv`` (unchanged), a registered id or a PettingZoo env / factory."""
+    if isinstance(env, BatchedMultiAgentEnv):
+        return env
+    if isinstance(env, str):
+        import depp_envs
+
+        kwargs = dict(env_kwargs or {})
+        try:
+            return depp_envs.make_batched(env, num_envs=n_envs, copy_outputs=False, **kwargs)
+        except TypeError:
+            return depp_envs.make_batched(env, num_envs=n_envs, **kwargs)
+    return to_batched(env, n_envs=n_envs)
+
+
+class MultiAgentAlgorithm(BaseAlgorithm):
+    """Abstract base of the cooperative MARL algorithms (SB3 ``BaseAlgorithm`` subclass).
+
+    Args:
+        policy: policy class or alias (``"RnnPolicy"`` default, ``"MlpPolicy"``).
+        env: a ``BatchedMultiAgentEnv``, a registered id, a PettingZoo ParallelEnv / factory, or None
+            (build later with ``set_env``, or load for ``predict`` only).
+        learning_rate: float or SB3 schedule over progress 1 -> 0.
+        n_envs: episodes collected per iteration (the paper's "rollout processes", ``batch_size_run``);
+            also the number of copies when ``env`` is an id.
+        buffer_size, batch_size: replay buffer capacity and training batch, in episodes.
+        gamma: discount.
+        target_update_interval: episodes between hard target copies.
+        grad_norm_clip: global L2 gradient clip.
+        updates_per_iteration: gradient steps per collection iteration (1 = pymarl2).
+        t_max, test_nepisode, test_interval: run settings of the presets (used by ``depp train``).
+        env_kwargs: keyword arguments when ``env`` is a registered id.
+        policy_kwargs, stats_window_size, tensorboard_log, verbose, seed, device: as in SB3.
+    """
+
+    policy_aliases: ClassVar[dict[str, type]] = {}
+    #: the algorithm's preset name (``from_preset`` checks presets against it)
+    algo_name: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 1e-3,
+        *,
+        n_envs: int = 8,
+        buffer_size: int = 5000,
+        batch_size: int = 128,
+        gamma: float = 0.99,
+        target_update_interval: int = 200,
+        grad_norm_clip: float = 10.0,
+        updates_per_iteration: int = 1,
+        t_max: int = 10_050_000,
+        test_nepisode: int = 20,
+        test_interval: int = 2000,
+        test_greedy: bool = True,
+        env_kwargs: dict[str, Any] | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: torch.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        super().__init__(
+            policy,
+            env=None,
+            learning_rate=learning_rate,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            support_multi_env=True,
+            monitor_wrapper=False,
+            seed=seed,
+        )
+        for name, value, low in (
+            ("n_envs", n_envs, 1),
+            ("buffer_size", buffer_size, 1),
+            ("batch_size", batch_size, 1),
+            ("updates_per_iteration", updates_per_iteration, 0),
+        ):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{type(self).__name__}: {name} must be an int >= {low}, got {value!r}")
+        if batch_size > buffer_size:
+            raise ValueError(f"{type(self).__name__}: batch_size ({batch_size}) cannot exceed buffer_size ({buffer_size})")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"{type(self).__name__}: gamma must be in [0, 1], got {gamma}")
+        self.algo_name = type(self).algo_name  # saved in ``data``: load checks it
+        if not hasattr(self, "observation_space"):
+            self.observation_space = None  # type: ignore[assignment]
+            self.action_space = None  # type: ignore[assignment]
+        self.n_envs = int(n_envs)
+        self.buffer_size = int(buffer_size)
+        self.batch_size = int(batch_size)
+        self.gamma = float(gamma)
+        self.target_update_interval = int(target_update_interval)
+        self.grad_norm_clip = float(grad_norm_clip)
+        self.updates_per_iteration = int(updates_per_iteration)
+        self.t_max = int(t_max)
+        self.test_nepisode = int(test_nepisode)
+        self.test_interval = int(test_interval)
+        self.test_greedy = bool(test_greedy)
+        self.env_kwargs = dict(env_kwargs or {})
+        # env metadata as plain attributes, saved in ``data`` so that ``load`` rebuilds without an env
+        self.n_agents: int | None = None
+        self.obs_dim: int | None = None
+        self.state_dim: int | None = None
+        self.n_actions: int | None = None
+        self.episode_limit: int | None = None
+        self.discrete_actions: bool | None = None
+        self.agent_observation_space: spaces.Box | None = None
+        self.agent_action_space: spaces.Space | None = None
+        self.state_space: spaces.Box | None = None
+        self.env_id: str | None = env if isinstance(env, str) else None
+        self.exploration_rate = 0.0
+        self._last_target_update_episode = 0
+        self.collector = None
+        self.replay_buffer = None
+        if env is not None:
+            self._attach_env(self._wrap_env(env, n_envs=self.n_envs, env_kwargs=self.env_kwargs))
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------------------ env handling
+    @staticmethod
+    def _wrap_env(
+        env: Any, verbose: int = 0, monitor_wrapper: bool = True, n_envs: int = 1, env_kwargs: dict | None = None
+    ) -> BatchedMultiAgentEnv:  # type: ignore[override]
+        """Any accepted env -> ``BatchedMultiAgentEnv`` (ours unchanged; PettingZoo through the adapter)."""
+        return make_env(env, n_envs=n_envs, env_kwargs=env_kwargs)
+
+    def _check_env(self, env: BatchedMultiAgentEnv) -> None:
+        """Refuse envs the algorithm cannot run (subclasses extend)."""
+
+    def _attach_env(self, env: BatchedMultiAgentEnv) -> None:
+        self._check_env(env)
+        self.env = env  # type: ignore[assignment]
+        self.observation_space, self.action_space = joint_spaces(env)
+        self.n_agents = env.n_agents
+        self.obs_dim = env.obs_dim
+        self.state_dim = env.state_dim
+        self.n_actions = env.n_actions
+        self.episode_limit = env.episode_limit
+        self.discrete_actions = env.discrete
+        self.agent_observation_space = env.observation_space
+        self.agent_action_space = env.action_space
+        self.state_space = env.state_space
+        self.collector = None
+
+    def _check_compatible(self, env: BatchedMultiAgentEnv) -> None:
+        """Clear error when ``env`` does not match the sizes the networks were built for."""
+        saved = {
+            "n_agents": self.n_agents,
+            "obs_dim": self.obs_dim,
+            "state_dim": self.state_dim,
+            "n_actions": self.n_actions,
+            "discrete actions": self.discrete_actions,
+        }
+        given = {
+            "n_agents": env.n_agents,
+            "obs_dim": env.obs_dim,
+            "state_dim": env.state_dim,
+            "n_actions": env.n_actions,
+            "discrete actions": env.discrete,
+        }
+        diff = [f"{k}: model {saved[k]} vs env {given[k]}" for k in saved if saved[k] is not None and saved[k] != given[k]]
+        if diff:
+            raise ValueError(
+                f"{type(self).__name__}: the env does not match the model's spaces ({'; '.join(diff)}); "
+                "use the env the model was trained on"
+            )
+
+    def set_env(self, env: Any, force_reset: bool = True) -> None:
+        """Attach a (compatible) env for further training or evaluation."""
+        wrapped = self._wrap_env(env, n_envs=self.n_envs, env_kwargs=self.env_kwargs)
+        self._check_compatible(wrapped)
+        episode_limit = self.episode_limit
+        self._attach_env(wrapped)
+        if self.replay_buffer is not None and wrapped.episode_limit > (episode_limit or 0):
+            self._build_buffers()
+
+    def get_env(self) -> BatchedMultiAgentEnv | None:  # type: ignore[override]
+        return self.env  # type: ignore[return-value]
+
+    def set_random_seed(self, seed: int | None = None) -> None:
+        """Seed Python, NumPy and torch and the action space; the env copies get ``seed + j`` at reset."""
+        if seed is None:
+            return
+        utils.set_random_seed(seed, using_cuda=self.device.type == torch.device("cuda").type)
+        if self.action_space is not None:
+            self.action_space.seed(seed)
+
+    def _require_metadata(self) -> None:
+        if self.n_agents is None:
+            raise ValueError(f"{type(self).__name__}: no env given; pass env=... (or load a saved model) before building the networks")
+
+    # ------------------------------------------------------------------------------ model
+    def _setup_model(self) -> None:
+        self._require_metadata()
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self._build_policy()
+        self.policy = self.policy.to(self.device)
+        self._build_buffers()
+
+    def _build_policy(self) -> None:
+        raise NotImplementedError
+
+    def _build_buffers(self) -> None:
+        raise NotImplementedError
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "replay_buffer", "collector", "exploration_schedule", "_eval_env"]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        return ["policy", "policy.optimizer"], []
+
+    # ------------------------------------------------------------------------------ learning
+    def _setup_learn(  # type: ignore[override]
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
+        progress_bar: bool = False,
+    ) -> tuple[int, BaseCallback]:
+        if self.env is None:
+            raise ValueError(f"{type(self).__name__}: learn() needs an env; pass env=... or call set_env(env)")
+        self.start_time = time.time_ns()
+        if self.ep_info_buffer is None or reset_num_timesteps:
+            self.ep_info_buffer = deque(maxlen=self._stats_window_size)
+            self.ep_success_buffer = deque(maxlen=self._stats_window_size)
+        if reset_num_timesteps:
+            self.num_timesteps = 0
+            self._episode_num = 0
+            self._last_target_update_episode = 0
+        else:
+            total_timesteps += self.num_timesteps
+        self._total_timesteps = total_timesteps
+        self._num_timesteps_at_start = self.num_timesteps
+        if not self._custom_logger:
+            self._logger = utils.configure_logger(self.verbose, self.tensorboard_log, tb_log_name, reset_num_timesteps)
+        if reset_num_timesteps or self.collector is None:
+            self._reset_collector()
+        return total_timesteps, self._init_callback(callback, progress_bar)
+
+    def _reset_collector(self) -> None:
+        raise NotImplementedError
+
+    def learn(  # type: ignore[override]
+        self: SelfMultiAgentAlgorithm,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 1,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMultiAgentAlgorithm:
+        """Train for at least ``total_timesteps`` joint env steps (the last iteration finishes its episodes).
+
+        Each iteration: collect ``n_envs`` episodes (``on_step`` after every vector step), insert them,
+        and run ``updates_per_iteration`` training calls once the buffer holds ``batch_size`` episodes.
+        """
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name or type(self).__name__, progress_bar
+        )
+        callback.on_training_start(locals(), globals())
+        iteration = 0
+        while self.num_timesteps < total_timesteps:
+            self._update_current_progress_remaining(self.num_timesteps, total_timesteps)
+            callback.on_rollout_start()
+            continue_training = self._collect_and_store(callback)
+            callback.on_rollout_end()
+            if not continue_training:
+                break
+            iteration += 1
+            self._update_learning_rate(self._optimizers())
+            self._train_iteration()
+            if log_interval and iteration % log_interval == 0:
+                self.dump_logs()
+        callback.on_training_end()
+        return self
+
+    def _optimizers(self) -> list[torch.optim.Optimizer]:
+        return [self.policy.optimizer]
+
+    def _collect_and_store(self, callback: BaseCallback) -> bool:
+        raise NotImplementedError
+
+    def _train_iteration(self) -> None:
+        raise NotImplementedError
+
+    def train(self) -> None:
+        """One training call (one gradient step per optimiser); defined by each algorithm."""
+        raise NotImplementedError
+
+    def _make_step_hook(self, callback: BaseCallback):
+        num_envs = self.env.num_envs
+
+        def step_hook(new_obs: np.ndarray, rewards: np.ndarray, dones: np.ndarray, infos: dict, actions: np.ndarray) -> bool:
+            self.num_timesteps += num_envs
+            callback.update_locals(locals())
+            return bool(callback.on_step())
+
+        return step_hook
+
+    def _record_episodes(self, infos: list[dict[str, float]]) -> None:
+        elapsed = (time.time_ns() - self.start_time) / 1e9
+        for entry in infos:
+            self.ep_info_buffer.append({"r": entry["r"], "l": entry["l"], "t": elapsed})
+            if "won" in entry:
+                self.ep_success_buffer.append(entry["won"])
+        self._episode_num += len(infos)
+
+    def _gradient_step(self, loss: torch.Tensor, optimizer: torch.optim.Optimizer, params: list[torch.nn.Parameter]) -> float:
+        """Backward, clip to ``grad_norm_clip``, step; refuses non-finite losses before touching the parameters."""
+        step = self._n_updates + 1
+        if not torch.isfinite(loss):
+            raise NonFiniteLossError(
+                f"{type(self).__name__}: non-finite loss ({loss.item()}) at gradient step {step} (num_timesteps={self.num_timesteps}); "
+                "training stopped before updating the parameters (saved checkpoints are intact). "
+                "Lower the learning rate or check the rewards"
+            )
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = torch.nn.utils.clip_grad_norm_(params, self.grad_norm_clip)
+        if not torch.isfinite(grad_norm):
+            optimizer.zero_grad(set_to_none=True)
+            raise NonFiniteLossError(
+                f"{type(self).__name__}: non-finite gradient norm at gradient step {step} (num_timesteps={self.num_timesteps}); "
+                "training stopped before updating the parameters (saved checkpoints are intact)"
+            )
+        optimizer.step()
+        self._n_updates += 1
+        return float(grad_norm)
+
+    def dump_logs(self) -> None:
+        """Record ``time/*`` and ``rollout/*`` (SB3 keys plus ``rollout/win_rate``) and dump."""
+        elapsed = max((time.time_ns() - self.start_time) / 1e9, sys.float_info.epsilon)
+        fps = int((self.num_timesteps - self._num_timesteps_at_start) / elapsed)
+        self.logger.record("time/episodes", self._episode_num, exclude="tensorboard")
+        if self.ep_info_buffer:
+            self.logger.record("rollout/ep_rew_mean", safe_mean([e["r"] for e in self.ep_info_buffer]))
+            self.logger.record("rollout/ep_len_mean", safe_mean([e["l"] for e in self.ep_info_buffer]))
+        if self.ep_success_buffer:
+            self.logger.record("rollout/win_rate", safe_mean(list(self.ep_success_buffer)))
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+        self.logger.record("time/fps", fps)
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
+        self.logger.dump(step=self.num_timesteps)
+
+    # ------------------------------------------------------------------------------ predict
+    def predict(  # type: ignore[override]
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, np.ndarray] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+        action_masks: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """Actions for ``(n_agents, O)`` or ``(n_envs, n_agents, O)`` observations; see interfaces.md §10.5."""
+        self.policy.exploration_rate = self.exploration_rate
+        return self.policy.predict(observation, state, episode_start, deterministic, action_masks)
+
+    # ------------------------------------------------------------------------------ save / load
+    def save(self, path: str | pathlib.Path | Any, exclude: list[str] | None = None, include: list[str] | None = None) -> None:
+        """SB3's zip, written atomically (temporary file in the same folder, then renamed)."""
+        if not isinstance(path, (str, pathlib.Path)):
+            super().save(path, exclude=exclude, include=include)
+            return
+        final = pathlib.Path(path)
+        if final.suffix == "":
+            final = final.with_suffix(".zip")
+        final.parent.mkdir(parents=True, exist_ok=True)
+        tmp = final.parent / f".{final.stem}.tmp-{os.getpid()}.zip"
+        try:
+            super().save(tmp, exclude=exclude, include=include)
+            os.replace(tmp, final)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfMultiAgentAlgorithm],
+        path: str | pathlib.Path | Any,
+        env: Any = None,
+        device: torch.device | str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfMultiAgentAlgorithm:
+        """Rebuild a saved model; without ``env`` it supports ``predict``, with ``env`` training resumes (optimiser included).
+
+        Tensors are read with ``torch.load(weights_only=True)`` (SB3's zip reader); the ``data`` entry
+        is SB3's JSON with cloudpickled spaces and classes, so load only files you trust.
+        """
+        data, params, pytorch_variables = load_from_zip_file(
+            path, device=device, custom_objects=custom_objects, print_system_info=print_system_info
+        )
+        if data is None or params is None:
+            raise ValueError(f"{path}: not a saved model (no data or parameters in the zip)")
+        saved_algo = data.get("algo_name") or ""
+        if saved_algo and cls.algo_name and saved_algo != cls.algo_name:
+            raise ValueError(f"{path} holds a {saved_algo!r} model; load it with that algorithm's class, not {cls.__name__}")
+        model = cls(policy=data["policy_class"], env=None, device=device, _init_setup_model=False)
+        model.__dict__.update(data)
+        model.__dict__.update(kwargs)
+        model.env = None
+        if env is not None:
+            wrapped = cls._wrap_env(env, n_envs=model.n_envs, env_kwargs=model.env_kwargs)
+            model._check_compatible(wrapped)
+            model._attach_env(wrapped)
+        model._setup_model()
+        model.set_parameters(params, exact_match=True, device=device)
+        if pytorch_variables is not None:
+            for name, value in pytorch_variables.items():
+                if value is not None:
+                    recursive_setattr(model, f"{name}.data", value.data)
+        return model
+
+    @classmethod
+    def from_preset(cls: type[SelfMultiAgentAlgorithm], name: str, env: Any = None, **overrides: Any) -> SelfMultiAgentAlgorithm:
+        """Build the algorithm with a shipped preset (``baselines/configs/<name>.yaml``), then ``overrides``."""
+        from baselines.configs import load_preset
+
+        preset = load_preset(name)
+        if cls.algo_name and preset["algo"] != cls.algo_name:
+            raise ValueError(
+                f"preset {name!r} is for {preset['algo']!r}, not {cls.algo_name!r}; "
+                f"use baselines.algos.make_algo({name!r}, ...) or the matching class"
+            )
+        params = {**preset["params"], **overrides}
+        return cls(env=env, **params)

@@ -1,0 +1,249 @@
+"""``ValueDecompositionAlgorithm``: what IQL, VDN, QMIX (and Qatten, QPLEX, WQMIX later) share.
+
+It holds the value-based trick keywords with the paper's defaults (algorithms.md §7.1), builds
+the :class:`~baselines.policies.ValueMixingPolicy`, the episode replay buffer, the ε schedule
+and the collector, and runs the cadence of algorithms.md §6: one training call per iteration
+of ``n_envs`` episodes once the buffer holds ``batch_size`` episodes, and a hard target copy
+whenever ``target_update_interval`` episodes have passed since the last one (checked after each
+training call). Subclasses set ``mixer`` and write ``train()``; :meth:`double_q_targets` gives
+the masked double-Q target values of algorithms.md §2.4.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch
+
+from baselines.common.base import MultiAgentAlgorithm
+from baselines.common.buffers import BUFFER_DTYPES, EpisodeBatch, MultiAgentEpisodeBuffer
+from baselines.common.exploration import EpsilonSchedule, masked_argmax
+from baselines.common.rollout import EpisodeCollector
+from baselines.policies import MlpValueMixingPolicy, ValueMixingPolicy
+from depp_envs.core.batched import BatchedMultiAgentEnv
+
+#: pymarl2 / preset key names accepted as constructor keywords, mapped to ours
+REFERENCE_ALIASES: dict[str, str] = {
+    "lr": "learning_rate",
+    "batch_size_run": "n_envs",
+    "rnn_hidden_dim": "hidden_size",
+    "epsilon_anneal_time": "exploration_steps",
+}
+
+#: preset keys accepted and stored for fidelity but without effect here (values checked)
+_INERT_KEYS = {"per_alpha": 0.6, "per_beta": 0.4, "weight_decay": 0.0}
+
+
+def resolve_aliases(cls_name: str, kwargs: dict[str, Any], allowed: set[str]) -> dict[str, Any]:
+    """Map reference key names to ours and refuse unknown keywords with the list of valid ones."""
+    out: dict[str, Any] = {}
+    for key, value in kwargs.items():
+        name = REFERENCE_ALIASES.get(key, key)
+        if name not in allowed:
+            valid = ", ".join(sorted(allowed | set(REFERENCE_ALIASES)))
+            raise TypeError(f"{cls_name}: unknown keyword {key!r}; valid keywords: {valid}")
+        if name in out:
+            raise TypeError(f"{cls_name}: {key!r} given twice (as {name!r} and an alias)")
+        out[name] = value
+    return out
+
+
+class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
+    """Base of the value-decomposition algorithms (ε-greedy agents + mixer + TD(λ) targets).
+
+    Keywords (paper defaults = the ``qmix`` preset):
+        optimizer: ``"adam"`` (default) or ``"rmsprop"``; ``optimizer_kwargs`` for its constructor.
+        learning_rate (``lr``): 1e-3.
+        td_lambda: 0.6 (0 gives one-step targets).
+        buffer_size / batch_size: 5000 / 128 episodes.
+        n_envs (``batch_size_run``): 8 episodes per iteration.
+        hidden_size (``rnn_hidden_dim``): 64.
+        exploration_steps (``epsilon_anneal_time``): 100,000 env steps for ε from ``epsilon_start`` 1.0
+            to ``epsilon_finish`` 0.05.
+        target_update_interval: 200 episodes; grad_norm_clip: 10; gamma: 0.99.
+        double_q: True (online argmax over available actions, target evaluation).
+        obs_last_action / obs_agent_id: True / True.
+        use_layer_norm / use_orthogonal / gain: False / False / 0.01 (agent options).
+        buffer_dtype: ``"auto"`` (float16 storage when lossless bounds allow), ``"float32"``, ``"float16"``, ``"uint8"``.
+        use_per: prioritised replay is not implemented; only False is accepted (every preset keeps it off).
+        q_lambda: refused when True (the reference's defective path, algorithms.md §3 / §11.6).
+    """
+
+    policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingPolicy, "MlpPolicy": MlpValueMixingPolicy}
+    #: mixer name in ``baselines.networks.mixers.MIXERS`` (None: independent learners)
+    mixer: ClassVar[str | None] = None
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 1e-3,
+        *,
+        optimizer: str = "adam",
+        optimizer_kwargs: dict[str, Any] | None = None,
+        td_lambda: float = 0.6,
+        hidden_size: int = 64,
+        exploration_steps: int = 100_000,
+        epsilon_start: float = 1.0,
+        epsilon_finish: float = 0.05,
+        double_q: bool = True,
+        obs_last_action: bool = True,
+        obs_agent_id: bool = True,
+        use_layer_norm: bool = False,
+        use_orthogonal: bool = False,
+        gain: float = 0.01,
+        buffer_dtype: str = "auto",
+        use_per: bool = False,
+        q_lambda: bool = False,
+        mixer_kwargs: dict[str, Any] | None = None,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        base_keys = {
+            "n_envs", "buffer_size", "batch_size", "gamma", "target_update_interval", "grad_norm_clip", "updates_per_iteration",
+            "t_max", "test_nepisode", "test_interval", "test_greedy", "env_kwargs", "policy_kwargs", "stats_window_size",
+            "tensorboard_log", "verbose", "seed", "device", "learning_rate", "hidden_size", "exploration_steps", *_INERT_KEYS,
+        }  # fmt: skip
+        kwargs = resolve_aliases(type(self).__name__, kwargs, base_keys)
+        learning_rate = kwargs.pop("learning_rate", learning_rate)
+        hidden_size = kwargs.pop("hidden_size", hidden_size)
+        exploration_steps = kwargs.pop("exploration_steps", exploration_steps)
+        for key, expected in _INERT_KEYS.items():
+            value = kwargs.pop(key, expected)
+            if key == "weight_decay" and value:
+                optimizer_kwargs = {**(optimizer_kwargs or {}), "weight_decay": float(value)}
+        if q_lambda:
+            raise ValueError(
+                f"{type(self).__name__}: q_lambda=True is the reference's defective target (algorithms.md §3, §11.6) and is not offered; "
+                "td_lambda gives TD(λ) = Peng's Q(λ)"
+            )
+        if use_per:
+            raise NotImplementedError(
+                f"{type(self).__name__}: prioritised replay (use_per=True) is not implemented; every preset keeps it off"
+            )
+        if not 0.0 <= float(td_lambda) <= 1.0:
+            raise ValueError(f"{type(self).__name__}: td_lambda must be in [0, 1], got {td_lambda}")
+        if buffer_dtype not in BUFFER_DTYPES:
+            raise ValueError(f"{type(self).__name__}: buffer_dtype must be one of {BUFFER_DTYPES}, got {buffer_dtype!r}")
+        self.optimizer_name = str(optimizer).lower()
+        if self.optimizer_name not in ("adam", "rmsprop"):
+            raise ValueError(f"{type(self).__name__}: optimizer must be 'adam' or 'rmsprop', got {optimizer!r}")
+        self.optimizer_kwargs = dict(optimizer_kwargs or {})
+        self.td_lambda = float(td_lambda)
+        self.hidden_size = int(hidden_size)
+        self.exploration_steps = int(exploration_steps)
+        self.epsilon_start = float(epsilon_start)
+        self.epsilon_finish = float(epsilon_finish)
+        self.double_q = bool(double_q)
+        self.obs_last_action = bool(obs_last_action)
+        self.obs_agent_id = bool(obs_agent_id)
+        self.use_layer_norm = bool(use_layer_norm)
+        self.use_orthogonal = bool(use_orthogonal)
+        self.gain = float(gain)
+        self.buffer_dtype = buffer_dtype
+        self.mixer_kwargs = dict(mixer_kwargs or {})
+        super().__init__(policy, env, learning_rate, _init_setup_model=_init_setup_model, **kwargs)
+
+    # ------------------------------------------------------------------------------ setup
+    def _check_env(self, env: BatchedMultiAgentEnv) -> None:
+        if not env.discrete:
+            raise ValueError(
+                f"{type(self).__name__} needs discrete actions, but {type(env).__name__} has a continuous action space {env.action_space}; "
+                "use the task's discrete mode (e.g. depp/ContinuousPP's discrete actions) or a continuous-action algorithm"
+            )
+
+    def _build_policy(self) -> None:
+        self.policy = self.policy_class(
+            self.observation_space,
+            self.action_space,
+            self.lr_schedule,
+            n_agents=self.n_agents,
+            state_dim=self.state_dim,
+            n_actions=self.n_actions,
+            hidden_size=self.hidden_size,
+            obs_last_action=self.obs_last_action,
+            obs_agent_id=self.obs_agent_id,
+            use_layer_norm=self.use_layer_norm,
+            use_orthogonal=self.use_orthogonal,
+            gain=self.gain,
+            optimizer=self.optimizer_name,
+            optimizer_kwargs=self.optimizer_kwargs,
+            mixer=type(self).mixer,
+            mixer_kwargs=self.mixer_kwargs,
+            **self.policy_kwargs,
+        )
+        self.exploration_schedule = EpsilonSchedule(self.epsilon_start, self.epsilon_finish, self.exploration_steps)
+        self.exploration_rate = self.exploration_schedule(self.num_timesteps)
+
+    def _build_buffers(self) -> None:
+        self.replay_buffer = MultiAgentEpisodeBuffer(
+            self.buffer_size,
+            self.episode_limit,
+            self.n_agents,
+            self.agent_observation_space,
+            self.state_space,
+            self.agent_action_space,
+            buffer_dtype=self.buffer_dtype,
+            device=self.device,
+            seed=self.seed,
+        )
+        if self.verbose >= 1:
+            print(
+                f"{type(self).__name__}: replay buffer of {self.buffer_size} episodes x {self.episode_limit + 1} indices, "
+                f"{self.replay_buffer.nbytes / 2**30:.2f} GiB when full"
+            )
+
+    def _reset_collector(self) -> None:
+        self.collector = EpisodeCollector(self.env, self.policy)
+        self.collector.reset(seed=self.seed)
+
+    # ------------------------------------------------------------------------------ iteration
+    def _epsilon(self) -> float:
+        self.exploration_rate = self.exploration_schedule(self.num_timesteps)
+        return self.exploration_rate
+
+    def _collect_and_store(self, callback) -> bool:
+        self.policy.set_training_mode(False)
+        episodes, infos, keep_going = self.collector.collect(self.n_envs, self._epsilon, self._make_step_hook(callback))
+        self.replay_buffer.add(episodes)
+        self._record_episodes(infos)
+        return keep_going
+
+    def _train_iteration(self) -> None:
+        if len(self.replay_buffer) < self.batch_size:
+            return
+        for _ in range(self.updates_per_iteration):
+            self.policy.set_training_mode(True)
+            self.train()
+            self._maybe_update_target()
+
+    def _maybe_update_target(self) -> None:
+        if self._episode_num - self._last_target_update_episode >= self.target_update_interval:
+            self.policy.update_target()
+            self._last_target_update_episode = self._episode_num
+
+    # ------------------------------------------------------------------------------ shared pieces of train()
+    def double_q_targets(self, batch: EpisodeBatch, online_qs: torch.Tensor) -> torch.Tensor:
+        """Target agent utilities at the greedy actions ``[B, T+1, N]`` (algorithms.md §2.4).
+
+        ``ū = argmax over available actions`` of the online ``online_qs`` (detached) when ``double_q``,
+        else of the target network itself; the value comes from the target agent.
+        """
+        with torch.no_grad():
+            target_qs = self.policy.unroll(batch.obs, batch.actions, target=True)  # [B, T+1, N, A]
+            chooser = online_qs.detach() if self.double_q else target_qs
+            greedy = masked_argmax(chooser, batch.avail)  # [B, T+1, N]
+            return target_qs.gather(3, greedy.unsqueeze(-1)).squeeze(-1)
+
+    def log_train(
+        self, loss: torch.Tensor, td_error: torch.Tensor, mask: torch.Tensor, chosen: torch.Tensor, targets: torch.Tensor, grad_norm: float
+    ) -> None:
+        """Record ``train/loss``, ``td_error_abs``, ``q_taken_mean``, ``target_mean``, ``grad_norm`` and ``n_updates``."""
+        n = mask.sum().clamp(min=1.0)
+        self.logger.record("train/loss", float(loss.detach()))
+        self.logger.record("train/td_loss", float(loss.detach()))
+        self.logger.record("train/td_error_abs", float((td_error.detach().abs() * mask).sum() / n))
+        self.logger.record("train/q_taken_mean", float((chosen * mask).sum() / n))
+        self.logger.record("train/target_mean", float((targets * mask).sum() / n))
+        self.logger.record("train/grad_norm", grad_norm)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -1,0 +1,1 @@
+"""Experiments: the matrix-game reproduction (sweeps and plots arrive with later issues)."""

@@ -1,0 +1,205 @@
+"""The matrix-game reproduction of Hu et al. (algorithms.md §9.4, §10): ``depp reproduce matrix-games``.
+
+Trains each value-based algorithm on the non-monotonic game and on its shaped version over
+several seeds, and reports the learned ``Q_tot`` table at ``t = 0``, the greedy joint action and
+whether it is optimal, next to the paper's tables.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+#: (game id, paper's payoff name) in report order
+GAMES = {"nonmonotonic": "matrix_games/NonMonotonic-v0", "shaped": "matrix_games/NonMonotonicShaped-v0"}
+
+#: the paper's learned QMIX tables (approximate, algorithms.md §9.4)
+PAPER_QMIX = {
+    "nonmonotonic": [[-12.0, -12.0, -12.0], [-12.0, 0.0, 0.0], [-12.0, 0.0, 0.0]],
+    "shaped": [[12.0, -0.3, -0.3], [-0.3, -0.3, -0.3], [-0.3, -0.3, -0.3]],
+}
+PAPER_GREEDY = {"nonmonotonic": "(1, 2) — wrong", "shaped": "(0, 0) — optimal"}
+
+#: the default reproduction budget: the matrix preset's 32 episodes per iteration for 10,000 steps
+DEFAULT_STEPS = 10_000
+
+
+def q_tot_table(model: Any) -> np.ndarray:
+    """Learned joint values at ``t = 0`` for every joint action of a 2-agent game (``print_matrix_status``).
+
+    Mixing algorithms give ``Q_tot(s_0, (a_0, a_1))``; IQL (no mixer) gives ``(Q_0(a_0) + Q_1(a_1)) / 2``.
+    """
+    policy = model.policy
+    N, A = model.n_agents, model.n_actions
+    if N != 2:
+        raise ValueError(f"q_tot_table needs a 2-agent game, got {N} agents")
+    obs = np.zeros((1, N, model.obs_dim), dtype=np.float32)
+    obs[..., 0] = 1.0  # the step counter one-hot [1, 0] before the step
+    state = torch.zeros(1, model.state_dim, device=policy.device)
+    state[0, 0] = 1.0
+    policy.set_training_mode(False)
+    qs, _ = policy.q_values(obs, np.full((1, N), -1), policy.init_hidden(N))  # [1, N, A]
+    qs = qs[0]
+    grid = torch.stack(torch.meshgrid(torch.arange(A), torch.arange(A), indexing="ij"), dim=-1).reshape(-1, 2).to(qs.device)
+    chosen = torch.stack([qs[0, grid[:, 0]], qs[1, grid[:, 1]]], dim=-1)  # [A*A, 2]
+    with torch.no_grad():
+        if policy.mixer is None:
+            table = chosen.mean(dim=-1)
+        else:
+            table = policy.mixer(chosen, state.expand(A * A, -1))
+    return table.view(A, A).cpu().numpy().astype(np.float64)
+
+
+def greedy_joint_action(model: Any) -> tuple[int, ...]:
+    """The decentralised greedy joint action at ``t = 0`` (each agent's argmax)."""
+    obs = np.zeros((model.n_agents, model.obs_dim), dtype=np.float32)
+    obs[:, 0] = 1.0
+    actions, _ = model.predict(obs, deterministic=True)
+    return tuple(int(a) for a in actions)
+
+
+@dataclass
+class RunResult:
+    """One training run on one game."""
+
+    algo: str
+    game: str
+    seed: int
+    table: np.ndarray
+    greedy: tuple[int, ...]
+    optimal: bool
+    seconds: float
+    extra: dict = field(default_factory=dict)
+
+
+def train_one(algo: str, game: str, seed: int, steps: int = DEFAULT_STEPS, threads: int = 1, **overrides: Any) -> RunResult:
+    """Train ``<algo>_matrix`` on ``game`` ("nonmonotonic" / "shaped") for ``steps`` env steps."""
+    from baselines.algos import make_algo
+
+    torch.set_num_threads(threads)
+    start = time.perf_counter()
+    model = make_algo(f"{algo}_matrix", env=GAMES[game], seed=seed, **overrides)
+    model.learn(steps)
+    table = q_tot_table(model)
+    greedy = greedy_joint_action(model)
+    optimal_set = model.env.optimal_joint_actions
+    return RunResult(algo, game, seed, table, greedy, greedy in optimal_set, time.perf_counter() - start)
+
+
+def _train_star(args: tuple) -> RunResult:
+    algo, game, seed, steps = args
+    return train_one(algo, game, seed, steps)
+
+
+def run_reproduction(
+    algos: tuple[str, ...] = ("qmix", "vdn", "iql"), seeds: int = 5, steps: int = DEFAULT_STEPS, workers: int = 2
+) -> list[RunResult]:
+    """All (algorithm, game, seed) runs, in ``workers`` processes (one torch thread each)."""
+    jobs = [(a, g, s, steps) for a in algos for g in GAMES for s in range(seeds)]
+    if workers <= 1:
+        return [_train_star(j) for j in jobs]
+    import multiprocessing as mp
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        return list(pool.map(_train_star, jobs))
+
+
+def _table_md(table: np.ndarray | list, bold: tuple[int, int] | None = None) -> list[str]:
+    arr = np.asarray(table, dtype=np.float64)
+    lines = ["| | " + " | ".join(str(c) for c in range(arr.shape[1])) + " |", "|---|" + "---|" * arr.shape[1]]
+    for r in range(arr.shape[0]):
+        cells = []
+        for c in range(arr.shape[1]):
+            text = f"{arr[r, c]:.1f}"
+            cells.append(f"**{text}**" if bold == (r, c) else text)
+        lines.append(f"| {r} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def report_markdown(results: list[RunResult], steps: int, seconds: float) -> str:
+    """The Markdown report: per algorithm and game, the seed-median table, greedy actions and optimal fraction."""
+    from matrix_games.payoffs import NON_MONOTONIC, NON_MONOTONIC_SHAPED
+
+    payoffs = {"nonmonotonic": NON_MONOTONIC, "shaped": NON_MONOTONIC_SHAPED}
+    algos = list(dict.fromkeys(r.algo for r in results))
+    lines = [
+        "# Matrix-game reproduction (Hu et al., Tables 'nonmatrix' / 'nonmatrix3')",
+        "",
+        f"Each algorithm trains with its `<algo>_matrix` preset (32 episodes per iteration, batch and TD(λ) as the preset, "
+        f"ε from 1.0 annealed over 100k steps) for {steps:,} env steps per seed; wall time {seconds:.0f} s. "
+        "Tables are the learned joint value at t = 0 (median over seeds; IQL: the mean of the two agents' utilities), "
+        "the greedy joint action is each agent's argmax; bold marks the most frequent greedy joint action.",
+        "",
+        "## Summary",
+        "",
+        "| algorithm | game | greedy joint actions (per seed) | seeds optimal |",
+        "|---|---|---|---|",
+    ]
+    for algo in algos:
+        for game in GAMES:
+            rs = [r for r in results if r.algo == algo and r.game == game]
+            greedy = ", ".join(f"({r.greedy[0]},{r.greedy[1]})" for r in rs)
+            lines.append(f"| {algo.upper()} | {game} | {greedy} | {sum(r.optimal for r in rs)}/{len(rs)} |")
+    for game in GAMES:
+        lines += ["", f"## {game} game", "", "Payoff:", ""]
+        lines += _table_md(payoffs[game], (0, 0))
+        lines += ["", f"Paper, QMIX's learned Q_tot (approximate; greedy {PAPER_GREEDY[game]}):", ""]
+        lines += _table_md(PAPER_QMIX[game])
+        for algo in algos:
+            rs = [r for r in results if r.algo == algo and r.game == game]
+            if not rs:
+                continue
+            median = np.median(np.stack([r.table for r in rs]), axis=0)
+            votes: dict[tuple, int] = {}
+            for r in rs:
+                votes[r.greedy] = votes.get(r.greedy, 0) + 1
+            top = max(votes, key=votes.get)
+            lines += [
+                "",
+                f"{algo.upper()} (ours, median of {len(rs)} seeds; greedy {top}, optimal in {sum(r.optimal for r in rs)}/{len(rs)} seeds):",
+                "",
+            ]
+            lines += _table_md(median, (int(top[0]), int(top[1])))
+    return "\n".join(lines) + "\n"
+
+
+def reproduce(
+    out_dir: str | Path = "results/matrix_games",
+    seeds: int = 5,
+    steps: int = DEFAULT_STEPS,
+    workers: int = 2,
+    algos: tuple[str, ...] = ("qmix", "vdn", "iql"),
+) -> tuple[str, Path]:
+    """Run the reproduction, write ``matrix_games.md`` and ``matrix_games.json`` to ``out_dir``; return (markdown, path)."""
+    import json
+
+    start = time.perf_counter()
+    results = run_reproduction(algos, seeds, steps, workers)
+    seconds = time.perf_counter() - start
+    text = report_markdown(results, steps, seconds)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "matrix_games.md"
+    path.write_text(text)
+    payload = [
+        {
+            "algo": r.algo,
+            "game": r.game,
+            "seed": r.seed,
+            "table": r.table.round(4).tolist(),
+            "greedy": list(r.greedy),
+            "optimal": r.optimal,
+            "seconds": round(r.seconds, 2),
+        }
+        for r in results
+    ]
+    (out / "matrix_games.json").write_text(
+        json.dumps({"steps": steps, "seeds": seeds, "seconds": round(seconds, 1), "runs": payload}, indent=1)
+    )
+    return text, path

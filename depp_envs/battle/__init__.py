@@ -1,0 +1,14 @@
+"""StarCraft-style micro battles: SMAC v1's maps and agent interface without StarCraft II.
+
+- :class:`BattleEnv`: the batched core (B battles of one map), registered as ``depp/Battle-<map>-v0``;
+- :class:`StarCraft2Env`: SMAC's single-battle ``MultiAgentEnv`` interface for pymarl-style code;
+- :class:`Scenario`: hand-placed battles for tests and experiments.
+
+Spec: battle.md; user guide: docs/battle.md.
+"""
+
+from depp_envs.battle.env import BattleEnv, StarCraft2Env, agent_names
+from depp_envs.battle.maps import MAPS, MapSpec, Scenario, get_map, map_names
+from depp_envs.battle.sim import BattleSim
+
+__all__ = ["MAPS", "BattleEnv", "BattleSim", "MapSpec", "Scenario", "StarCraft2Env", "agent_names", "get_map", "map_names"]

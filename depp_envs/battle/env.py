@@ -1,0 +1,482 @@
+"""The battle task: :class:`BattleEnv` (the batched core, B battles of one map) and
+:class:`StarCraft2Env` (the SMAC-compatible single-battle adapter of battle.md §8.4).
+
+``BattleEnv`` subclasses :class:`~depp_envs.core.batched.BatchedMultiAgentEnv`; the shared
+PettingZoo and Gymnasium adapters of ``depp_envs.core`` expose it, so it never writes its own.
+Agents are named as SMAC's PettingZoo wrapper names them (``marine_0``, ``stalker_1``, ...).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from depp_envs.battle.features import FeatureBuilder, FeatureFlags
+from depp_envs.battle.maps import BattleLayout, Scenario, compile_map, compile_scenario, get_map
+from depp_envs.battle.sim import BattleSim
+from depp_envs.core.batched import BatchedMultiAgentEnv, resolve_episode_limit
+
+POSITIVE_REWARD_MODES = ("abs", "clip")
+
+
+def agent_names(layout: BattleLayout) -> list[str]:
+    """SMAC's PettingZoo names: the unit type and a counter that restarts at each new type."""
+    names, last, count = [], None, 0
+    for name in layout.type_names[: layout.n_agents]:
+        count = count + 1 if name == last else 0
+        names.append(f"{name}_{count}")
+        last = name
+    return names
+
+
+def _check_bool(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be a bool, got {value!r}")
+    return bool(value)
+
+
+class BattleEnv(BatchedMultiAgentEnv):
+    """B StarCraft-style micro battles of one SMAC map, with SMAC v1's agent interface.
+
+    Args:
+        map_name: one of :func:`depp_envs.battle.maps.map_names` (default ``"8m"``, as in SMAC).
+        scenario: a hand-placed :class:`~depp_envs.battle.maps.Scenario` instead of a map (tests).
+        num_envs: number of battles B.
+        step_mul: ticks per agent step (8 = 0.5 game seconds).
+        move_amount: move-target offset of the four move actions.
+        obs_all_health, obs_own_health, obs_last_action, obs_pathing_grid, obs_terrain_height,
+        obs_instead_of_state, obs_timestep_number, state_last_action, state_timestep_number:
+            SMAC's observation/state flags (battle.md §7.9), SMAC's defaults.
+        reward_sparse, reward_only_positive, reward_death_value, reward_win, reward_defeat,
+        reward_negative_scale, reward_scale, reward_scale_rate: SMAC's reward flags (§7.7).
+        positive_reward_mode: ``"abs"`` (SMAC v1) or ``"clip"`` (SMACv2's max(r, 0)).
+        fix_type_bits: give enemy Stalkers/Zealots the allies' bit order.
+        continuing_episode, report_episode_limit: when the SMAC adapter adds ``episode_limit``.
+        cooldown_jitter: SC2's random weapon delay (§3.5 T4). spawn_jitter: spawn offset (§2.4 S5).
+        path_planning: False steers straight at goals (diagnostics only).
+        heuristic_ai, heuristic_rest: SMAC's scripted ally controller, not implemented (True raises).
+        difficulty, game_version, replay_dir, replay_prefix, window_size_x, window_size_y, debug:
+            accepted for SMAC compatibility, no effect.
+        seed: root seed (battle b uses ``seed + env_index_offset + b``), applied at the first reset.
+        env_index_offset: global index of battle 0 (so a B = 1 core can reproduce battle b of a batch).
+        episode_limit / max_cycles: override the map's limit (agent steps).
+        invalid_action, autoreset, copy_outputs, render_mode: see ``BatchedMultiAgentEnv``.
+    """
+
+    metadata = {"name": "battle_v0", "render_modes": ["human", "rgb_array"], "render_fps": 8}
+    env_name = "battle"
+
+    def __init__(
+        self,
+        map_name: str = "8m",
+        *,
+        scenario: Scenario | None = None,
+        num_envs: int = 1,
+        step_mul: int = 8,
+        move_amount: float = 2,
+        difficulty: str = "7",
+        game_version: str | None = None,
+        seed: int | None = None,
+        continuing_episode: bool = False,
+        obs_all_health: bool = True,
+        obs_own_health: bool = True,
+        obs_last_action: bool = False,
+        obs_pathing_grid: bool = False,
+        obs_terrain_height: bool = False,
+        obs_instead_of_state: bool = False,
+        obs_timestep_number: bool = False,
+        state_last_action: bool = True,
+        state_timestep_number: bool = False,
+        reward_sparse: bool = False,
+        reward_only_positive: bool = True,
+        reward_death_value: float = 10,
+        reward_win: float = 200,
+        reward_defeat: float = 0,
+        reward_negative_scale: float = 0.5,
+        reward_scale: bool = True,
+        reward_scale_rate: float = 20,
+        replay_dir: str = "",
+        replay_prefix: str = "",
+        window_size_x: int = 1920,
+        window_size_y: int = 1200,
+        heuristic_ai: bool = False,
+        heuristic_rest: bool = False,
+        debug: bool = False,
+        positive_reward_mode: str = "abs",
+        fix_type_bits: bool = False,
+        report_episode_limit: bool = True,
+        cooldown_jitter: bool = True,
+        spawn_jitter: float = 0.1,
+        path_planning: bool = True,
+        env_index_offset: int = 0,
+        episode_limit: int | None = None,
+        max_cycles: int | None = None,
+        invalid_action: str = "raise",
+        autoreset: bool = True,
+        copy_outputs: bool = True,
+        render_mode: str | None = None,
+    ) -> None:
+        if heuristic_ai or heuristic_rest:
+            raise NotImplementedError("heuristic_ai / heuristic_rest (SMAC's scripted ally controller) is not implemented")
+        if positive_reward_mode not in POSITIVE_REWARD_MODES:
+            raise ValueError(f"positive_reward_mode must be one of {POSITIVE_REWARD_MODES}, got {positive_reward_mode!r}")
+        if isinstance(step_mul, bool) or not isinstance(step_mul, (int, np.integer)) or step_mul < 1:
+            raise ValueError(f"step_mul must be a positive int, got {step_mul!r}")
+        if not isinstance(move_amount, (int, float, np.number)) or isinstance(move_amount, bool) or move_amount <= 0:
+            raise ValueError(f"move_amount must be a positive number, got {move_amount!r}")
+        if not isinstance(spawn_jitter, (int, float, np.number)) or isinstance(spawn_jitter, bool) or spawn_jitter < 0:
+            raise ValueError(f"spawn_jitter must be a non-negative number, got {spawn_jitter!r}")
+        if isinstance(env_index_offset, bool) or not isinstance(env_index_offset, (int, np.integer)) or env_index_offset < 0:
+            raise ValueError(f"env_index_offset must be a non-negative int, got {env_index_offset!r}")
+        flags = {
+            k: _check_bool(k, v)
+            for k, v in dict(
+                continuing_episode=continuing_episode,
+                obs_all_health=obs_all_health,
+                obs_own_health=obs_own_health,
+                obs_last_action=obs_last_action,
+                obs_pathing_grid=obs_pathing_grid,
+                obs_terrain_height=obs_terrain_height,
+                obs_instead_of_state=obs_instead_of_state,
+                obs_timestep_number=obs_timestep_number,
+                state_last_action=state_last_action,
+                state_timestep_number=state_timestep_number,
+                reward_sparse=reward_sparse,
+                reward_only_positive=reward_only_positive,
+                reward_scale=reward_scale,
+                fix_type_bits=fix_type_bits,
+                report_episode_limit=report_episode_limit,
+                cooldown_jitter=cooldown_jitter,
+                path_planning=path_planning,
+            ).items()
+        }
+        if scenario is not None:
+            if not isinstance(scenario, Scenario):
+                raise ValueError(f"scenario must be a depp_envs.battle.maps.Scenario, got {type(scenario).__name__}")
+            layout = compile_scenario(scenario, fix_type_bits=fix_type_bits, path_planning=path_planning)
+        else:
+            if not isinstance(map_name, str):
+                raise ValueError(f"map_name must be a string, got {map_name!r}")
+            layout = compile_map(get_map(map_name), fix_type_bits=fix_type_bits, path_planning=path_planning)
+        self.layout = layout
+        self.map_name = layout.name
+        limit = resolve_episode_limit(episode_limit, max_cycles, default=layout.limit)
+        self.feature_flags = FeatureFlags(
+            obs_all_health=obs_all_health,
+            obs_own_health=obs_own_health,
+            obs_last_action=obs_last_action,
+            obs_pathing_grid=obs_pathing_grid,
+            obs_terrain_height=obs_terrain_height,
+            obs_instead_of_state=obs_instead_of_state,
+            obs_timestep_number=obs_timestep_number,
+            state_last_action=state_last_action,
+            state_timestep_number=state_timestep_number,
+            move_amount=move_amount,
+        )
+        self.features = FeatureBuilder(layout, self.feature_flags, limit)
+        sizes = self.features.sizes
+        super().__init__(
+            num_envs=num_envs,
+            possible_agents=agent_names(layout),
+            observation_space=spaces.Box(-1.0, 1.0, (sizes.obs,), np.float32),
+            action_space=spaces.Discrete(sizes.n_actions),
+            state_space=spaces.Box(-1.0, 2.0, (sizes.state,), np.float32),
+            episode_limit=limit,
+            invalid_action=invalid_action,
+            autoreset=autoreset,
+            copy_outputs=copy_outputs,
+            render_mode=render_mode,
+        )
+        self.n_enemies = layout.n_enemies
+        self.step_mul = int(step_mul)
+        self.move_amount = move_amount
+        self.config = {"map_name": self.map_name, "step_mul": self.step_mul, "move_amount": move_amount, **flags}
+        self.reward_sparse = reward_sparse
+        self.reward_only_positive = reward_only_positive
+        self.reward_death_value = float(reward_death_value)
+        self.reward_win = float(reward_win)
+        self.reward_defeat = float(reward_defeat)
+        self.reward_negative_scale = float(reward_negative_scale)
+        self.reward_scale = reward_scale
+        self.reward_scale_rate = float(reward_scale_rate)
+        self.positive_reward_mode = positive_reward_mode
+        self.continuing_episode = continuing_episode
+        self.report_episode_limit = report_episode_limit
+        self.env_index_offset = int(env_index_offset)
+        #: battle.md §2.1: nE * death value + win bonus + enemy HP and shields
+        self.max_reward = self.n_enemies * self.reward_death_value + self.reward_win + layout.max_reward
+        self.sim = BattleSim(layout, self.num_envs, cooldown_jitter=cooldown_jitter, spawn_jitter=float(spawn_jitter))
+        B, nA, U = self.num_envs, self.n_agents, layout.n_units
+        self.last_action = np.zeros((B, nA, sizes.n_actions), dtype=np.float32)
+        self._prev_health = np.zeros((B, U))
+        self._counted_dead = np.zeros((B, U), dtype=bool)
+        self._battle_won = np.zeros(B, dtype=bool)
+        self._eye = np.eye(sizes.n_actions, dtype=np.float32)
+        self._stats = {"battles_won": 0, "battles_game": 0, "battles_draw": 0, "timeouts": 0, "restarts": 0}
+        if seed is not None:
+            self.seed(seed)
+
+    # ------------------------------------------------------------------ seeding
+    def seed(self, seed: int | None) -> None:
+        """Battle b (global index ``b + env_index_offset``) is seeded with ``seed + env_index_offset + b``."""
+        if seed is not None and self.env_index_offset:
+            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+                raise ValueError(f"seed must be an int or None, got {seed!r}")
+            seed = int(seed) + self.env_index_offset
+        super().seed(seed)
+
+    # ------------------------------------------------------------------ task hooks
+    def _reset_copies(self, copies: np.ndarray, options: dict[str, Any] | None) -> None:
+        sim = self.sim
+        uniforms = self.reset_random.uniform_for(copies, sim.reset_draws)
+        sim.reset(copies, uniforms)
+        self._prev_health[copies] = sim.hp[copies] + sim.shield[copies]
+        self._counted_dead[copies] = False
+        self._battle_won[copies] = False
+        self.last_action[copies] = 0.0
+
+    def _step_copies(self, actions: np.ndarray, invalid: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+        sim = self.sim
+        nA = self.n_agents
+        sim.issue_actions(actions, self.move_amount)
+        for _ in range(self.step_mul):
+            sim.tick()
+        self.last_action[...] = self._eye[actions]
+        # ---- reward (§7.7)
+        health = sim.hp + sim.shield
+        new_dead = ~sim.alive & ~self._counted_dead
+        counted = ~self._counted_dead
+        lost = np.where(counted, self._prev_health - health, 0.0)  # dead units have health 0
+        delta_enemy = lost[:, nA:].sum(axis=1)
+        deaths_enemy = new_dead[:, nA:].sum(axis=1)
+        deaths_ally = new_dead[:, :nA].sum(axis=1)
+        delta_deaths = self.reward_death_value * deaths_enemy
+        if self.reward_only_positive:
+            raw = delta_enemy + delta_deaths
+            reward = np.abs(raw) if self.positive_reward_mode == "abs" else np.maximum(raw, 0.0)
+        else:
+            delta_ally = self.reward_negative_scale * (lost[:, :nA].sum(axis=1) + self.reward_death_value * deaths_ally)
+            reward = delta_enemy + delta_deaths - delta_ally
+        self._prev_health[...] = health
+        self._counted_dead |= new_dead
+        # ---- termination (§7.8)
+        alive = sim.alive
+        allies_alive = alive[:, :nA].any(axis=1)
+        enemies_alive = alive[:, nA:].any(axis=1)
+        if self.layout.termination:
+            lost_battle = ~allies_alive & enemies_alive
+            won = allies_alive & ~enemies_alive
+            draw = ~allies_alive & ~enemies_alive
+            terminated = lost_battle | won | draw
+        else:
+            lost_battle = won = draw = terminated = np.zeros(self.num_envs, dtype=bool)
+        if self.reward_sparse:
+            reward = np.where(won, 1.0, np.where(lost_battle, -1.0, 0.0))
+        else:
+            reward = reward + np.where(won, self.reward_win, 0.0) + np.where(lost_battle, self.reward_defeat, 0.0)
+        if self.reward_scale:
+            reward = reward / (self.max_reward / self.reward_scale_rate)
+        self._battle_won[...] = won
+        truncated = (self.step_count + 1 >= self.episode_limit) & ~terminated
+        done = terminated | truncated
+        episode_step = self.step_count + 1
+        if self.autoreset:
+            episode_step = np.where(done, 0, episode_step)
+        stats = self._stats
+        stats["battles_game"] += int(done.sum())
+        stats["battles_won"] += int(won.sum())
+        stats["timeouts"] += int(truncated.sum())
+        stats["battles_draw"] += int(truncated.sum())
+        dead = ~alive
+        info = {
+            "battle_won": won.copy(),
+            "dead_allies": dead[:, :nA].sum(axis=1),
+            "dead_enemies": dead[:, nA:].sum(axis=1),
+            "episode_limit": truncated,
+            "episode_step": episode_step,
+        }
+        return reward, terminated, info
+
+    def _write_observations(self, copies: np.ndarray | None) -> None:
+        self.features.write(self.sim, copies, self._obs, self._state, self._avail, self._alive, self.last_action, self.step_count)
+
+    def _fallback_actions(self) -> np.ndarray:
+        return np.where(self._alive, 1, 0).astype(np.int64)
+
+    # ------------------------------------------------------------------ SMAC-style helpers
+    def get_env_info(self) -> dict[str, Any]:
+        """SMAC's env info: state_shape, obs_shape, n_actions, n_agents, episode_limit."""
+        return {
+            "state_shape": self.state_dim,
+            "obs_shape": self.obs_dim,
+            "n_actions": self.n_actions,
+            "n_agents": self.n_agents,
+            "episode_limit": self.episode_limit,
+        }
+
+    def get_stats(self) -> dict[str, float]:
+        """SMAC's statistics, aggregated over all battles since construction."""
+        s = dict(self._stats)
+        s["win_rate"] = s["battles_won"] / s["battles_game"] if s["battles_game"] else 0.0
+        return s
+
+    def render_rgb(self, env_index: int = 0) -> np.ndarray:
+        """A picture of battle ``env_index``: terrain, units by type and side, HP/shield bars, attack lines."""
+        if not 0 <= env_index < self.num_envs:
+            raise ValueError(f"env_index must be in 0..{self.num_envs - 1}, got {env_index}")
+        from depp_envs.battle.render import render_battle
+
+        return render_battle(self, env_index)
+
+
+class StarCraft2Env:
+    """SMAC's ``MultiAgentEnv`` interface over one battle (battle.md §8.4), for pymarl-style runners.
+
+    ``StarCraft2Env(map_name="3m", **flags)`` accepts SMAC's constructor flags (and this project's
+    extras, battle.md §7.9). ``reset()`` returns ``(obs list, state)``; ``step(actions)`` returns
+    ``(reward, terminated, info)`` with ``terminated`` True on timeouts too, ``info`` holding
+    ``battle_won``, ``dead_allies``, ``dead_enemies`` and, on timeouts, ``episode_limit``.
+    Unavailable actions are executed as stop (alive) / no-op (dead) by default
+    (``invalid_action="noop"``); ``invalid_action="raise"`` refuses them like SMAC's assertion.
+    """
+
+    def __init__(self, map_name: str = "8m", *, invalid_action: str = "noop", render_mode: str | None = None, **kwargs: Any) -> None:
+        for key in ("num_envs", "autoreset"):
+            if key in kwargs:
+                raise ValueError(f"StarCraft2Env is a single battle without auto-reset; {key} cannot be set")
+        self.core = BattleEnv(map_name, num_envs=1, autoreset=False, invalid_action=invalid_action, render_mode=render_mode, **kwargs)
+        self.map_name = self.core.map_name
+        self.n_agents = self.core.n_agents
+        self.n_enemies = self.core.n_enemies
+        self.n_actions = self.core.n_actions
+        self.episode_limit = self.core.episode_limit
+        self.max_reward = self.core.max_reward
+        self._seed = kwargs.get("seed")
+        self._episode_steps = 0
+        self._last = None
+        self._window = None
+        self._started = False
+        self._stats = {"battles_won": 0, "battles_game": 0, "battles_draw": 0, "timeouts": 0, "restarts": 0}
+
+    # SMAC's MultiAgentEnv methods
+    def reset(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Start a battle; returns (per-agent observations, state)."""
+        seed = self._seed if not self._started else None
+        self._started = True
+        self._last = self.core.reset(seed=seed)
+        self._episode_steps = 0
+        return self.get_obs(), self.get_state()
+
+    def step(self, actions: Any) -> tuple[float, bool, dict[str, Any]]:
+        """Apply one action per agent; returns (reward, terminated, info) as SMAC does."""
+        if self._last is None:
+            raise RuntimeError("call reset() before step()")
+        arr = np.asarray([int(a) for a in np.asarray(actions).reshape(-1)], dtype=np.int64)
+        if arr.shape != (self.n_agents,):
+            raise ValueError(f"expected {self.n_agents} actions, got {arr.shape[0]}")
+        step = self.core.step(arr[None])
+        self._last = step
+        self._episode_steps += 1
+        won = bool(step.info["battle_won"][0])
+        info: dict[str, Any] = {
+            "battle_won": won,
+            "dead_allies": int(step.info["dead_allies"][0]),
+            "dead_enemies": int(step.info["dead_enemies"][0]),
+        }
+        terminated = bool(step.terminated[0]) or bool(step.truncated[0])
+        if terminated:
+            self._stats["battles_game"] += 1
+            self._stats["battles_won"] += int(won)
+        if bool(step.truncated[0]):
+            self._stats["battles_draw"] += 1
+            self._stats["timeouts"] += 1
+            if self.core.report_episode_limit or self.core.continuing_episode:
+                info["episode_limit"] = True
+        if self.core.render_mode == "human":
+            self.render()
+        return float(step.reward[0]), terminated, info
+
+    def get_obs(self) -> list[np.ndarray]:
+        """Per-agent observations (float32 arrays)."""
+        return [self._step().obs[0, i].copy() for i in range(self.n_agents)]
+
+    def get_obs_agent(self, agent_id: int) -> np.ndarray:
+        """Observation of one agent."""
+        return self._step().obs[0, self._agent(agent_id)].copy()
+
+    def get_obs_size(self) -> int:
+        """Length of one observation."""
+        return self.core.obs_dim
+
+    def get_state(self) -> np.ndarray:
+        """The global state (float32)."""
+        return self._step().state[0].copy()
+
+    def get_state_size(self) -> int:
+        """Length of the global state."""
+        return self.core.state_dim
+
+    def get_avail_actions(self) -> list[list[int]]:
+        """Available-action masks of all agents (lists of 0/1)."""
+        return [self.get_avail_agent_actions(i) for i in range(self.n_agents)]
+
+    def get_avail_agent_actions(self, agent_id: int) -> list[int]:
+        """Available-action mask of one agent (list of 0/1)."""
+        return self._step().avail_actions[0, self._agent(agent_id)].astype(int).tolist()
+
+    def get_total_actions(self) -> int:
+        """Number of actions per agent (6 + n_enemies)."""
+        return self.n_actions
+
+    def get_env_info(self) -> dict[str, Any]:
+        """state_shape, obs_shape, n_actions, n_agents, episode_limit."""
+        return self.core.get_env_info()
+
+    def get_stats(self) -> dict[str, float]:
+        """battles_won, battles_game, battles_draw, win_rate, timeouts, restarts."""
+        s = dict(self._stats)
+        s["win_rate"] = s["battles_won"] / s["battles_game"] if s["battles_game"] else 0.0
+        return s
+
+    def seed(self, seed: int | None = None) -> int | None:
+        """Set the root seed used by the next reset()."""
+        if seed is not None:
+            self._seed = seed
+            self._started = False
+        return self._seed
+
+    def render(self, mode: str | None = None) -> np.ndarray | None:
+        """``"rgb_array"`` returns the picture; ``"human"`` shows it in a pygame window."""
+        mode = mode or self.core.render_mode or "human"
+        frame = self.core.render_rgb(0)
+        if mode == "rgb_array":
+            return frame
+        from depp_envs.core.render import HumanWindow
+
+        if self._window is None:
+            self._window = HumanWindow(f"battle {self.map_name}", self.core.metadata["render_fps"])
+        self._window.show(frame)
+        return None
+
+    def save_replay(self) -> None:
+        """Accepted for SMAC compatibility; there is no SC2 replay."""
+
+    def close(self) -> None:
+        """Release the render window."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+        self.core.close()
+
+    # helpers
+    def _step(self):
+        if self._last is None:
+            raise RuntimeError("call reset() first")
+        return self._last
+
+    def _agent(self, agent_id: int) -> int:
+        if not 0 <= int(agent_id) < self.n_agents:
+            raise ValueError(f"agent_id must be in 0..{self.n_agents - 1}, got {agent_id}")
+        return int(agent_id)

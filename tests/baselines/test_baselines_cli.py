@@ -1,0 +1,57 @@
+"""``depp train`` / ``depp eval`` / ``depp reproduce matrix-games`` (small budgets)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from baselines.cli import main
+
+SHAPED = "matrix_games/NonMonotonicShaped-v0"
+
+
+def test_train_then_eval(tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["train", "qmix", "--env", SHAPED, "--preset", "qmix_matrix", "--set", "batch_size=16", "--set", "buffer_size=64",
+                 "--steps", "640", "--eval-every", "320", "--checkpoint-every", "320", "--out", str(out),
+                 "--seed", "1", "--no-progress"])  # fmt: skip
+    assert code == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["algo"] == "qmix" and results["num_timesteps"] >= 640 and results["gradient_steps"] > 0
+    assert results["overrides"] == {"batch_size": 16, "buffer_size": 64}
+    assert "mean_reward" in results["final_eval"] and len(results["evaluations"]) >= 2
+    assert (out / "model.zip").exists() and (out / "progress.csv").exists() and (out / "evaluations.npz").exists()
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["qmix_320_steps.zip", "qmix_640_steps.zip"]
+    capsys.readouterr()
+    assert main(["eval", str(out / "model.zip"), "--env", SHAPED, "--episodes", "3"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["n_episodes"] == 3 and report["mean_length"] == 1.0
+
+
+def test_train_bad_inputs(tmp_path):
+    with pytest.raises(ValueError, match="unknown algorithm"):
+        main(["train", "qmixx", "--env", SHAPED, "--out", str(tmp_path)])
+    with pytest.raises(SystemExit, match="is for 'vdn'"):
+        main(["train", "qmix", "--preset", "vdn", "--env", SHAPED, "--out", str(tmp_path)])
+    with pytest.raises(TypeError, match="unknown keyword 'bogus'"):
+        main(["train", "qmix", "--env", SHAPED, "--set", "bogus=1", "--out", str(tmp_path), "--steps", "10"])
+    with pytest.raises(SystemExit, match="KEY=VALUE"):
+        main(["train", "qmix", "--env", SHAPED, "--set", "nonsense", "--out", str(tmp_path)])
+    with pytest.raises(SystemExit, match="not a saved model"):
+        main(["eval", str(tmp_path / "missing.zip"), "--env", SHAPED])
+
+
+def test_reproduce_matrix_games_small(tmp_path, capsys):
+    assert (
+        main(
+            ["reproduce", "matrix-games", "--out", str(tmp_path), "--seeds", "1", "--steps", "640", "--workers", "1", "--algos", "qmix,iql"]
+        )
+        == 0
+    )
+    text = (tmp_path / "matrix_games.md").read_text()
+    assert "## nonmonotonic game" in text and "## shaped game" in text and "QMIX (ours" in text and "IQL (ours" in text
+    assert "Paper, QMIX's learned Q_tot" in text
+    data = json.loads((tmp_path / "matrix_games.json").read_text())
+    assert len(data["runs"]) == 4 and all(len(r["table"]) == 3 for r in data["runs"])
+    assert "report written to" in capsys.readouterr().out
