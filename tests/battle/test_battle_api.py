@@ -308,3 +308,13 @@ def test_invariants_under_the_random_policy(map_name):
         assert cells_ok[alive].all()
         assert ((sim.hp >= 0) & (sim.hp <= sim.hp_max)).all() and ((sim.shield >= 0) & (sim.shield <= sim.shield_max)).all()
         assert (sim.hp[~alive] == 0).all()
+
+
+@pytest.mark.slow
+def test_determinism_over_2000_steps_with_autoresets():
+    # battle.md §9 A11 at full length
+    a = _rollout(BattleEnv("3m", num_envs=2), seed=31, n_steps=2000)
+    b = _rollout(BattleEnv("3m", num_envs=2), seed=31, n_steps=2000)
+    for sa, sb in zip(a, b):
+        assert np.array_equal(sa.obs, sb.obs) and np.array_equal(sa.state, sb.state) and np.array_equal(sa.reward, sb.reward)
+        assert np.array_equal(sa.avail_actions, sb.avail_actions)
