@@ -103,7 +103,11 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     ``predator_positions`` ``[B, n_agents, 2]`` (a frozen predator keeps the cell where it froze),
     ``prey_positions`` ``[B, n_prey, 2]`` (a dead prey keeps the cell where it was caught),
     ``prey_types`` ``[B, n_prey]`` (0 stag, 1 hare), ``prey_alive`` ``[B, n_prey]``,
-    ``frozen`` ``[B, n_agents]``; ``step_count`` ``[B]`` is the base class's step counter.
+    ``frozen`` ``[B, n_agents]``, ``grid`` ``[B, H, W, 3]`` uint8; ``step_count`` ``[B]`` is the base
+    class's step counter.
+
+    Attribute ``kernel``: ``"auto"`` (default: plain Python for up to ``SCALAR_MAX_COPIES`` copies,
+    numpy otherwise), ``"numpy"`` or ``"python"``; both kernels give identical trajectories.
 
     Info of every step (``[B]`` arrays): ``prey_caught`` and ``miscaptures`` (totals so far in the
     episode) and ``frozen_agents`` (predators frozen now), besides the base class's entries.
@@ -289,20 +293,14 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     def _build_buffers(self) -> None:
         cfg = self.config
         B, N, P = self.num_envs, cfg.n_agents, cfg.n_prey
-        L, H, W, py, px, Wp = self._L, self._H, self._W, self._py, self._px, self._Wp
+        L = self._L
         self._cls = np.zeros(B * L + 1, dtype=np.uint8)
         self._cls[: B * L] = np.tile(self._template, B)
         self._pres = np.zeros(3 * (B * L + 1), dtype=np.uint8)
         self._scratch3 = 3 * B * L
         self._marks = np.zeros(B * L + 1, dtype=np.uint8)  # cells whose predator froze this step
         self._flags = np.full((B, N + P), self._scratch3, dtype=np.int64)  # presence bytes set now
-        self._cls_grid = self._cls[: B * L].reshape(B, self._rows, Wp)
-        self._pres_grid = self._pres[: 3 * B * L].reshape(B, self._rows, 3 * Wp)
-        self._interior = self._pres_grid[:, py : py + H, 3 * px : 3 * (px + W)]
-        span = (self._wy - 1) * Wp + (self._wx - 1)
-        self._windows = as_strided(self._pres, shape=(B * L - span, self._wy, 3 * self._wx), strides=(3, 3 * Wp, 1), writeable=False)
-        self._obs_windows = self._obs.reshape(B, N, self._wy, 3 * self._wx)
-        self._state_grid = self._state.reshape(B, H, 3 * W)
+        self._build_views()
         # entity state
         self._pos = np.zeros((B, N), dtype=np.int64)
         self._frozen_at = np.zeros((B, N), dtype=np.int64)
@@ -330,6 +328,29 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         self._window_tl = np.empty((B, N), dtype=np.int64)
         self._alive[:] = True
         self.kernel = "auto"
+
+    #: attributes that are views of other buffers: rebuilt instead of pickled
+    _VIEWS = ("_cls_grid", "_pres_grid", "_interior", "_windows", "_obs_windows", "_state_grid")
+
+    def _build_views(self) -> None:
+        B, N, L = self.num_envs, self.config.n_agents, self._L
+        H, W, py, px, Wp = self._H, self._W, self._py, self._px, self._Wp
+        self._cls_grid = self._cls[: B * L].reshape(B, self._rows, Wp)
+        self._pres_grid = self._pres[: 3 * B * L].reshape(B, self._rows, 3 * Wp)
+        self._interior = self._pres_grid[:, py : py + H, 3 * px : 3 * (px + W)]
+        span = (self._wy - 1) * Wp + (self._wx - 1)
+        self._windows = as_strided(self._pres, shape=(B * L - span, self._wy, 3 * self._wx), strides=(3, 3 * Wp, 1), writeable=False)
+        self._obs_windows = self._obs.reshape(B, N, self._wy, 3 * self._wx)
+        self._state_grid = self._state.reshape(B, H, 3 * W)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+        state["_scalar_tables"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._build_views()
 
     # ------------------------------------------------------------------------------- reset
     def _layout_cells(self, layout: Any) -> np.ndarray:

@@ -212,3 +212,32 @@ def test_gymma_episode_limit_false_on_natural_end():
     env.reset(seed=0, options={"layout": {"predators": [[5, 4], [5, 6]], "stags": [[5, 5]]}})
     _, reward, terminated, truncated, info = env.step([CATCH, CATCH])
     assert reward == 10.0 and terminated is True and truncated is False and info["episode_limit"] is False
+
+
+# --------------------------------------------------------------------------- copies of the env
+def test_pickle_and_deepcopy_keep_the_env_working():
+    import copy
+    import pickle
+
+    env = depp_envs.make_batched("depp/DiscretePP-v0", 3, invalid_action="noop")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for clone in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
+        original = copy.deepcopy(env)
+        for _ in range(60):
+            actions = rng.integers(0, 6, (3, 8))
+            a, b = original.step(actions), clone.step(actions)
+            np.testing.assert_array_equal(a.obs, b.obs)
+            np.testing.assert_array_equal(a.state, b.state)
+            np.testing.assert_array_equal(a.reward, b.reward)
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_gym_make_vec(mode):
+    envs = gym.make_vec("depp_envs:depp/DiscretePP-v0", num_envs=2, vectorization_mode=mode)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 8, 75)
+    for _ in range(3):
+        obs, reward, terminated, truncated, _ = envs.step(envs.action_space.sample())
+    assert reward.shape == (2,)
+    envs.close()
