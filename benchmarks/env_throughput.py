@@ -76,9 +76,17 @@ def bench_parallel(env_id: str, steps: int, warmup: int, repeats: int, seed: int
     _obs, infos = env.reset(seed=seed)
     discrete = env.core.discrete
 
+    pool = rng.random((64, len(env.possible_agents), env.core.n_actions)) + 1.0 if discrete else None
+    counter = [0]
+
     def act(infos):
+        # uniform over each agent's available actions: argmax of random priorities on the masks
         if discrete:
-            return {a: int(rng.choice(np.flatnonzero(infos[a]["action_mask"]))) for a in env.agents}
+            agents = env.agents
+            counter[0] += 1
+            masks = np.stack([infos[a]["action_mask"] for a in agents])
+            choice = (pool[counter[0] % 64, : len(agents)] * masks).argmax(axis=1).tolist()
+            return dict(zip(agents, choice))
         return {a: env.action_space(a).sample() for a in env.agents}
 
     def run(n):

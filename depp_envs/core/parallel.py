@@ -186,21 +186,17 @@ class ParallelEnvAdapter(ParallelEnv):
         return out
 
     def _infos(self, step: Step, agents: list[str]) -> dict[str, dict]:
-        shared = {k: _scalar(v[0]) for k, v in step.info.items() if not k.startswith("final_") and np.ndim(v) == 1}
-        infos = {}
-        for a in agents:
-            info = dict(shared)
-            if self.core.discrete:
-                info["action_mask"] = step.avail_actions[0, self._index[a]].astype(np.int8)
-            infos[a] = info
-        return infos
-
-
-def _scalar(value: Any) -> Any:
-    return value.item() if isinstance(value, np.generic) else value
+        shared = {k: v[0].item() for k, v in step.info.items() if v.ndim == 1 and not k.startswith("final_")}
+        if not self.core.discrete:
+            return {a: dict(shared) for a in agents}
+        masks = step.avail_actions[0].astype(np.int8)  # one fresh [N, A] array; each agent gets its own row copy
+        index = self._index
+        return {a: {**shared, "action_mask": masks[index[a]].copy()} for a in agents}
 
 
 def _as_discrete_action(env_name: str, agent: str, value: Any) -> int:
+    if type(value) is int:  # the common case, without an array round trip
+        return value
     arr = np.asarray(value)
     if arr.shape != () or arr.dtype.kind not in "iu":
         raise ValueError(f"{env_name}: action of agent {agent!r} must be an integer scalar, got {value!r}")
