@@ -6,8 +6,8 @@ depp train ALGO --env ID [--preset NAME] [--set key=value ...] [--seed N] [--out
                                         train with periodic evaluation, checkpoints, logs and results.json
 depp eval CHECKPOINT --env ID [--episodes N] [--render]
                                         greedy evaluation of a saved model
-depp reproduce matrix-games [--out DIR] [--seeds 5] [--steps N] [--workers 2]
-                                        QMIX, VDN and IQL on the non-monotonic matrix games (Hu et al.)
+depp reproduce matrix-games [--out DIR] [--seeds 5] [--steps N] [--workers 2] [--algos LIST|all]
+                                        value-based algorithms on the non-monotonic matrix games (Hu et al.)
 """
 
 from __future__ import annotations
@@ -108,17 +108,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="reproduce a result of the paper")
     rep_sub = rep.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
-    mg = rep_sub.add_parser("matrix-games", help="QMIX, VDN and IQL on the non-monotonic matrix game and its shaped version")
+    mg = rep_sub.add_parser("matrix-games", help="value-based algorithms on the non-monotonic matrix game and its shaped version")
     mg.add_argument("--out", default="results/matrix_games", help="folder for matrix_games.md / .json")
     mg.add_argument("--seeds", type=int, default=5)
     mg.add_argument("--steps", type=int, default=None, help="env steps per run (default 10,000)")
     mg.add_argument("--workers", type=int, default=2, help="parallel processes (one torch thread each)")
-    mg.add_argument("--algos", default="qmix,vdn,iql", help="comma-separated algorithms")
+    mg.add_argument(
+        "--algos",
+        default="default",
+        help="comma-separated algorithms among qmix, vdn, iql, qatten, qplex, ow_qmix, cw_qmix; 'all' for every one; "
+        "'default' (qmix,vdn,iql,ow_qmix) keeps the run under 3 minutes on 2 cores",
+    )
     return parser
 
 
 def _algo_names() -> list[str]:
-    return ["iql", "vdn", "qmix"]
+    from baselines.algos import ALGOS
+
+    return list(ALGOS)
 
 
 def _parse_pairs(pairs: list[str], what: str) -> dict:
@@ -275,9 +282,12 @@ def _make_eval_env(env_id: str, env_kwargs: dict):
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from baselines.experiments.matrix_games import DEFAULT_STEPS, reproduce
+    from baselines.experiments.matrix_games import DEFAULT_STEPS, reproduce, resolve_algos
 
-    algos = tuple(a.strip().lower() for a in args.algos.split(",") if a.strip())
+    try:
+        algos = resolve_algos(args.algos)
+    except ValueError as error:
+        raise SystemExit(f"depp: {error}") from error
     text, path = reproduce(args.out, seeds=args.seeds, steps=args.steps or DEFAULT_STEPS, workers=args.workers, algos=algos)
     print(text)
     print(f"depp: report written to {path}")

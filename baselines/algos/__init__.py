@@ -5,11 +5,25 @@ from __future__ import annotations
 from typing import Any
 
 from baselines.algos.iql import IQL
+from baselines.algos.qatten import Qatten
 from baselines.algos.qmix import QMIX
+from baselines.algos.qplex import QPLEX
 from baselines.algos.vdn import VDN
+from baselines.algos.wqmix import CWQMIX, OWQMIX, WQMIX
 
-#: algorithm name -> class (later issues add qatten, qplex, ow_qmix, cw_qmix, vmix, lica, dop, riit)
-ALGOS: dict[str, type] = {"iql": IQL, "vdn": VDN, "qmix": QMIX}
+#: algorithm name -> class (later issues add vmix, lica, dop, riit)
+ALGOS: dict[str, type] = {
+    "iql": IQL,
+    "vdn": VDN,
+    "qmix": QMIX,
+    "qatten": Qatten,
+    "qplex": QPLEX,
+    "ow_qmix": OWQMIX,
+    "cw_qmix": CWQMIX,
+}
+
+#: the value-based algorithms (``depp reproduce matrix-games`` covers all of them)
+VALUE_BASED: tuple[str, ...] = ("qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix")
 
 
 def algo_class(name: str) -> type:
@@ -30,4 +44,4 @@ def make_algo(preset_or_algo: str, env: Any = None, **overrides: Any) -> Any:
     return algo_class(preset_or_algo)(env=env, **overrides)
 
 
-__all__ = ["ALGOS", "IQL", "QMIX", "VDN", "algo_class", "make_algo"]
+__all__ = ["ALGOS", "CWQMIX", "IQL", "OWQMIX", "QMIX", "QPLEX", "VALUE_BASED", "VDN", "WQMIX", "Qatten", "algo_class", "make_algo"]

@@ -235,6 +235,30 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
             greedy = masked_argmax(chooser, batch.avail)  # [B, T+1, N]
             return target_qs.gather(3, greedy.unsqueeze(-1)).squeeze(-1)
 
+    def mixer_context(
+        self, obs: torch.Tensor, states: torch.Tensor, agent_qs: torch.Tensor, actions: torch.Tensor, avail: torch.Tensor | None = None
+    ) -> dict[str, torch.Tensor]:
+        """Extra mixer inputs beyond the chosen utilities (none here; Qatten and QPLEX override).
+
+        Shapes share leading dims ``[...]``: ``obs [..., N, O]``, ``states [..., S]``, all-action
+        utilities ``agent_qs [..., N, A]``, joint actions ``actions [..., N]``, ``avail [..., N, A]``.
+        """
+        return {}
+
+    def joint_q_values(
+        self,
+        agent_qs: torch.Tensor,
+        actions: torch.Tensor,
+        states: torch.Tensor,
+        obs: torch.Tensor,
+        avail: torch.Tensor | None = None,
+        target: bool = False,
+    ) -> torch.Tensor:
+        """``Q_tot [...]`` of the joint ``actions [..., N]`` given all-action utilities ``agent_qs [..., N, A]``."""
+        chosen = agent_qs.gather(-1, actions.unsqueeze(-1)).squeeze(-1)  # [..., N]
+        context = self.mixer_context(obs, states, agent_qs, actions, avail)
+        return self.policy.mix(chosen, states, target=target, **context)
+
     def log_train(
         self, loss: torch.Tensor, td_error: torch.Tensor, mask: torch.Tensor, chosen: torch.Tensor, targets: torch.Tensor, grad_norm: float
     ) -> None:

@@ -1,6 +1,7 @@
 """The matrix-game reproduction of Hu et al. (algorithms.md §9.4, §10): ``depp reproduce matrix-games``.
 
-Trains each value-based algorithm on the non-monotonic game and on its shaped version over
+Trains value-based algorithms (by default QMIX, VDN, IQL and OW-QMIX; all seven with
+``algos="all"``: QMIX, VDN, IQL, Qatten, QPLEX, OW-QMIX, CW-QMIX) on the non-monotonic game and on its shaped version over
 several seeds, and reports the learned ``Q_tot`` table at ``t = 0``, the greedy joint action and
 whether it is optimal, next to the paper's tables.
 """
@@ -30,29 +31,56 @@ PAPER_GREEDY = {"nonmonotonic": "(1, 2) — wrong", "shaped": "(0, 0) — optima
 DEFAULT_STEPS = 10_000
 
 
+def _t0_inputs(model: Any) -> tuple[np.ndarray, torch.Tensor]:
+    N = model.n_agents
+    obs = np.zeros((1, N, model.obs_dim), dtype=np.float32)
+    obs[..., 0] = 1.0  # the step counter one-hot [1, 0] before the step
+    state = torch.zeros(1, model.state_dim, device=model.policy.device)
+    state[0, 0] = 1.0
+    return obs, state
+
+
+def _joint_grid(A: int, device: torch.device) -> torch.Tensor:
+    return torch.stack(torch.meshgrid(torch.arange(A), torch.arange(A), indexing="ij"), dim=-1).reshape(-1, 2).to(device)
+
+
 def q_tot_table(model: Any) -> np.ndarray:
     """Learned joint values at ``t = 0`` for every joint action of a 2-agent game (``print_matrix_status``).
 
-    Mixing algorithms give ``Q_tot(s_0, (a_0, a_1))``; IQL (no mixer) gives ``(Q_0(a_0) + Q_1(a_1)) / 2``.
+    Mixing algorithms give ``Q_tot(s_0, (a_0, a_1))`` through their own mixer (with Qatten's key
+    features and QPLEX's joint-action attention; for WQMIX the monotonic QMIX ``Q_tot`` that acts);
+    IQL (no mixer) gives ``(Q_0(a_0) + Q_1(a_1)) / 2``.
     """
     policy = model.policy
     N, A = model.n_agents, model.n_actions
     if N != 2:
         raise ValueError(f"q_tot_table needs a 2-agent game, got {N} agents")
-    obs = np.zeros((1, N, model.obs_dim), dtype=np.float32)
-    obs[..., 0] = 1.0  # the step counter one-hot [1, 0] before the step
-    state = torch.zeros(1, model.state_dim, device=policy.device)
-    state[0, 0] = 1.0
+    obs, state = _t0_inputs(model)
     policy.set_training_mode(False)
     qs, _ = policy.q_values(obs, np.full((1, N), -1), policy.init_hidden(N))  # [1, N, A]
-    qs = qs[0]
-    grid = torch.stack(torch.meshgrid(torch.arange(A), torch.arange(A), indexing="ij"), dim=-1).reshape(-1, 2).to(qs.device)
-    chosen = torch.stack([qs[0, grid[:, 0]], qs[1, grid[:, 1]]], dim=-1)  # [A*A, 2]
+    grid = _joint_grid(A, qs.device)  # [A*A, 2] joint actions
     with torch.no_grad():
         if policy.mixer is None:
-            table = chosen.mean(dim=-1)
+            table = qs[0].gather(-1, grid.T).T.mean(dim=-1)
         else:
-            table = policy.mixer(chosen, state.expand(A * A, -1))
+            obs_t = torch.as_tensor(obs, device=qs.device).expand(A * A, -1, -1)
+            table = model.joint_q_values(qs.expand(A * A, -1, -1), grid, state.expand(A * A, -1), obs_t)
+    return table.view(A, A).cpu().numpy().astype(np.float64)
+
+
+def central_q_table(model: Any) -> np.ndarray | None:
+    """WQMIX's unrestricted ``Q̂*(s_0, ·)`` table (None for algorithms without a central critic)."""
+    policy = model.policy
+    if not hasattr(policy, "central_unroll"):
+        return None
+    A = model.n_actions
+    obs, state = _t0_inputs(model)
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        obs_t = torch.as_tensor(obs, device=state.device)[:, None]  # [1, 1, N, O]
+        central = policy.central_unroll(obs_t, torch.zeros(1, 1, model.n_agents, dtype=torch.int64, device=state.device))[0, 0]
+        grid = _joint_grid(A, state.device)
+        table = model.central_q_values(central.expand(A * A, -1, -1), grid, state.expand(A * A, -1))
     return table.view(A, A).cpu().numpy().astype(np.float64)
 
 
@@ -89,7 +117,9 @@ def train_one(algo: str, game: str, seed: int, steps: int = DEFAULT_STEPS, threa
     table = q_tot_table(model)
     greedy = greedy_joint_action(model)
     optimal_set = model.env.optimal_joint_actions
-    return RunResult(algo, game, seed, table, greedy, greedy in optimal_set, time.perf_counter() - start)
+    central = central_q_table(model)
+    extra = {} if central is None else {"central_table": central}
+    return RunResult(algo, game, seed, table, greedy, greedy in optimal_set, time.perf_counter() - start, extra)
 
 
 def _train_star(args: tuple) -> RunResult:
@@ -97,8 +127,39 @@ def _train_star(args: tuple) -> RunResult:
     return train_one(algo, game, seed, steps)
 
 
+#: every value-based algorithm, in report order (``depp reproduce matrix-games --algos all``)
+ALL_ALGOS: tuple[str, ...] = ("qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix")
+#: the default selection: the paper's contrast (QMIX, VDN, IQL vs OW-QMIX) in under 3 minutes on 2 cores
+DEFAULT_ALGOS: tuple[str, ...] = ("qmix", "vdn", "iql", "ow_qmix")
+
+
+def resolve_algos(spec: str | tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """``"all"``, ``"default"`` or comma-separated names -> a checked tuple of matrix-game algorithm names."""
+    names = [a.strip().lower() for a in spec.split(",")] if isinstance(spec, str) else [a.lower() for a in spec]
+    out: list[str] = []
+    for name in filter(None, names):
+        group = ALL_ALGOS if name == "all" else DEFAULT_ALGOS if name == "default" else (name,)
+        for algo in group:
+            if algo not in ALL_ALGOS:
+                raise ValueError(f"unknown matrix-game algorithm {algo!r}; choose from {', '.join(ALL_ALGOS)}, 'default' or 'all'")
+            if algo not in out:
+                out.append(algo)
+    if not out:
+        raise ValueError("no algorithm selected; use e.g. --algos qmix,ow_qmix or --algos all")
+    return tuple(out)
+
+
+#: display names in the report
+DISPLAY = {"qmix": "QMIX", "vdn": "VDN", "iql": "IQL", "qatten": "Qatten", "qplex": "QPLEX", "ow_qmix": "OW-QMIX", "cw_qmix": "CW-QMIX"}
+
+
+def display_name(algo: str) -> str:
+    """The report's name of ``algo`` (``"ow_qmix"`` -> ``"OW-QMIX"``)."""
+    return DISPLAY.get(algo, algo.upper())
+
+
 def run_reproduction(
-    algos: tuple[str, ...] = ("qmix", "vdn", "iql"), seeds: int = 5, steps: int = DEFAULT_STEPS, workers: int = 2
+    algos: tuple[str, ...] = DEFAULT_ALGOS, seeds: int = 5, steps: int = DEFAULT_STEPS, workers: int = 2
 ) -> list[RunResult]:
     """All (algorithm, game, seed) runs, in ``workers`` processes (one torch thread each)."""
     jobs = [(a, g, s, steps) for a in algos for g in GAMES for s in range(seeds)]
@@ -133,19 +194,27 @@ def report_markdown(results: list[RunResult], steps: int, seconds: float) -> str
         "",
         f"Each algorithm trains with its `<algo>_matrix` preset (32 episodes per iteration, batch and TD(λ) as the preset, "
         f"ε from 1.0 annealed over 100k steps) for {steps:,} env steps per seed; wall time {seconds:.0f} s. "
-        "Tables are the learned joint value at t = 0 (median over seeds; IQL: the mean of the two agents' utilities), "
+        "Tables are the learned joint value at t = 0 (median over seeds; IQL: the mean of the two agents' utilities; "
+        "OW-/CW-QMIX: the monotonic QMIX Q_tot that acts, with the central Q̂* below it), "
         "the greedy joint action is each agent's argmax; bold marks the most frequent greedy joint action.",
         "",
         "## Summary",
         "",
-        "| algorithm | game | greedy joint actions (per seed) | seeds optimal |",
-        "|---|---|---|---|",
+        "| algorithm | game | greedy joint action (most frequent) | greedy joint actions (per seed) | seeds that found (0,0) |",
+        "|---|---|---|---|---|",
     ]
     for algo in algos:
         for game in GAMES:
             rs = [r for r in results if r.algo == algo and r.game == game]
+            if not rs:
+                continue
             greedy = ", ".join(f"({r.greedy[0]},{r.greedy[1]})" for r in rs)
-            lines.append(f"| {algo.upper()} | {game} | {greedy} | {sum(r.optimal for r in rs)}/{len(rs)} |")
+            tally: dict[tuple, int] = {}
+            for r in rs:
+                tally[r.greedy] = tally.get(r.greedy, 0) + 1
+            top = max(tally, key=tally.get)
+            found = sum(r.greedy == (0, 0) for r in rs)
+            lines.append(f"| {display_name(algo)} | {game} | ({top[0]},{top[1]}) | {greedy} | {found}/{len(rs)} ({found / len(rs):.0%}) |")
     for game in GAMES:
         lines += ["", f"## {game} game", "", "Payoff:", ""]
         lines += _table_md(payoffs[game], (0, 0))
@@ -160,12 +229,17 @@ def report_markdown(results: list[RunResult], steps: int, seconds: float) -> str
             for r in rs:
                 votes[r.greedy] = votes.get(r.greedy, 0) + 1
             top = max(votes, key=votes.get)
+            n_opt = sum(r.optimal for r in rs)
             lines += [
                 "",
-                f"{algo.upper()} (ours, median of {len(rs)} seeds; greedy {top}, optimal in {sum(r.optimal for r in rs)}/{len(rs)} seeds):",
+                f"{display_name(algo)} (ours, median of {len(rs)} seeds; greedy {top}, optimal in {n_opt}/{len(rs)} seeds):",
                 "",
             ]
             lines += _table_md(median, (int(top[0]), int(top[1])))
+            centrals = [r.extra["central_table"] for r in rs if "central_table" in r.extra]
+            if centrals:
+                lines += ["", f"{display_name(algo)}'s unrestricted central Q̂* (median of {len(centrals)} seeds; trains the targets):", ""]
+                lines += _table_md(np.median(np.stack(centrals), axis=0))
     return "\n".join(lines) + "\n"
 
 
@@ -174,11 +248,12 @@ def reproduce(
     seeds: int = 5,
     steps: int = DEFAULT_STEPS,
     workers: int = 2,
-    algos: tuple[str, ...] = ("qmix", "vdn", "iql"),
+    algos: tuple[str, ...] = DEFAULT_ALGOS,
 ) -> tuple[str, Path]:
     """Run the reproduction, write ``matrix_games.md`` and ``matrix_games.json`` to ``out_dir``; return (markdown, path)."""
     import json
 
+    algos = resolve_algos(algos)
     start = time.perf_counter()
     results = run_reproduction(algos, seeds, steps, workers)
     seconds = time.perf_counter() - start
@@ -196,6 +271,7 @@ def reproduce(
             "greedy": list(r.greedy),
             "optimal": r.optimal,
             "seconds": round(r.seconds, 2),
+            **({"central_table": r.extra["central_table"].round(4).tolist()} if "central_table" in r.extra else {}),
         }
         for r in results
     ]

@@ -1,7 +1,7 @@
 """``ValueMixingPolicy``: shared agent Q-network + mixer + their target copies + one optimiser.
 
-Used by IQL (no mixer), VDN, QMIX and, in later issues, Qatten, QPLEX and WQMIX (a mixer name
-and its keyword arguments are all they add).
+Used by IQL (no mixer), VDN, QMIX, Qatten and QPLEX (a mixer name and its keyword arguments
+are all they add); :class:`WeightedQMIXPolicy` adds WQMIX's central agent and central mixer.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from gymnasium import spaces
 
 from baselines.common.exploration import epsilon_greedy
 from baselines.networks.agents import build_agent
-from baselines.networks.mixers import build_mixer
+from baselines.networks.mixers import CentralQMixer, build_mixer
 from baselines.policies.base import MultiAgentPolicy
 
 
@@ -56,9 +56,13 @@ class ValueMixingPolicy(MultiAgentPolicy):
         self.mixer = build_mixer(mixer, self.n_agents, self.state_dim, **self.mixer_kwargs)
         self.target_agent = copy.deepcopy(self.agent).requires_grad_(False)
         self.target_mixer = copy.deepcopy(self.mixer).requires_grad_(False) if self.mixer is not None else None
+        self._build_extra_networks()
         opt_kwargs = dict(self.optimizer_kwargs)
         opt_kwargs.setdefault("foreach", True)  # multi-tensor update: same maths, fewer kernel launches
         self.optimizer = self.optimizer_class(self.trainable_parameters(), lr=lr_schedule(1), **opt_kwargs)
+
+    def _build_extra_networks(self) -> None:
+        """Hook for subclasses: networks (and their targets) built before the optimiser sees the parameters."""
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -119,15 +123,104 @@ class ValueMixingPolicy(MultiAgentPolicy):
         q = net.unroll(x)  # [B·N, T+1, A]
         return q.view(B, self.n_agents, T1, self.n_actions).permute(0, 2, 1, 3)
 
-    def mix(self, chosen_qs: torch.Tensor, states: torch.Tensor, target: bool = False) -> torch.Tensor:
-        """``Q_tot [B, T]`` from chosen utilities ``[B, T, N]`` and states ``[B, T, S]`` (IQL: the utilities unchanged)."""
+    def mix(self, chosen_qs: torch.Tensor, states: torch.Tensor, target: bool = False, **context: torch.Tensor) -> torch.Tensor:
+        """``Q_tot [B, T]`` from chosen utilities ``[B, T, N]`` and states ``[B, T, S]`` (IQL: the utilities unchanged).
+
+        ``context`` goes to mixers that need more inputs (Qatten's ``agent_features``, QPLEX's
+        ``actions_onehot`` and ``max_qs``).
+        """
         mixer = self.target_mixer if target else self.mixer
         if mixer is None:
             return chosen_qs
-        return mixer(chosen_qs, states)
+        return mixer(chosen_qs, states, **context)
 
 
 class MlpValueMixingPolicy(ValueMixingPolicy):
     """``ValueMixingPolicy`` with the feed-forward agent (no recurrent memory)."""
+
+    default_agent = "mlp"
+
+
+class WeightedQMIXPolicy(ValueMixingPolicy):
+    """WQMIX's four networks: QMIX agents + monotonic mixer (acting) and a central agent + unrestricted mixer.
+
+    The central agent has the shape of the QMIX agent (same kind and inputs) with
+    ``A · central_action_embed`` outputs and ``central_rnn_hidden_dim`` hidden units; the central
+    mixer is :class:`~baselines.networks.mixers.CentralQMixer`. One optimiser steps all four
+    (algorithms.md §5.6); :meth:`update_target` copies all four.
+
+    Args:
+        central_rnn_hidden_dim: hidden size of the central agent (64).
+        central_mixing_embed_dim: width of the central mixer (256).
+        central_action_embed: values per agent and action of the central agent (1).
+        (others): see :class:`ValueMixingPolicy` (``mixer`` is ``"qmixer"`` for WQMIX).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        lr_schedule: Any,
+        *,
+        central_rnn_hidden_dim: int = 64,
+        central_mixing_embed_dim: int = 256,
+        central_action_embed: int = 1,
+        **kwargs: Any,
+    ) -> None:
+        self.central_rnn_hidden_dim = int(central_rnn_hidden_dim)
+        self.central_mixing_embed_dim = int(central_mixing_embed_dim)
+        self.central_action_embed = int(central_action_embed)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+
+    def _build_extra_networks(self) -> None:
+        self.central_agent = build_agent(
+            self.agent_kind, self.input_dim, self.n_actions * self.central_action_embed, hidden_size=self.central_rnn_hidden_dim
+        )
+        self.central_mixer = CentralQMixer(self.n_agents, self.state_dim, self.central_mixing_embed_dim, self.central_action_embed)
+        self.target_central_agent = copy.deepcopy(self.central_agent).requires_grad_(False)
+        self.target_central_mixer = copy.deepcopy(self.central_mixer).requires_grad_(False)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            central_rnn_hidden_dim=self.central_rnn_hidden_dim,
+            central_mixing_embed_dim=self.central_mixing_embed_dim,
+            central_action_embed=self.central_action_embed,
+        )
+        return data
+
+    def trainable_parameters(self) -> list[torch.nn.Parameter]:
+        """QMIX agent + mixer, then central agent + central mixer."""
+        return [*super().trainable_parameters(), *self.central_agent.parameters(), *self.central_mixer.parameters()]
+
+    def update_target(self) -> None:
+        """Hard copy of all four networks."""
+        super().update_target()
+        self.target_central_agent.load_state_dict(self.central_agent.state_dict())
+        self.target_central_mixer.load_state_dict(self.central_mixer.state_dict())
+
+    def set_training_mode(self, mode: bool) -> None:
+        if getattr(self, "_mode", None) == mode:
+            return
+        super().set_training_mode(mode)
+        self.target_central_agent.train(False)
+        self.target_central_mixer.train(False)
+
+    def central_unroll(self, obs: torch.Tensor, actions: torch.Tensor, target: bool = False) -> torch.Tensor:
+        """Central utilities ``[B, T+1, N, A]`` (``central_action_embed = 1``; else ``[B, T+1, N, A, c]``)."""
+        B, T1 = obs.shape[0], obs.shape[1]
+        x = self.sequence_inputs(obs, actions)
+        net = self.target_central_agent if target else self.central_agent
+        q = net.unroll(x)  # [B·N, T+1, A·c]
+        q = q.view(B, self.n_agents, T1, self.n_actions, self.central_action_embed).permute(0, 2, 1, 3, 4)
+        return q.squeeze(-1) if self.central_action_embed == 1 else q
+
+    def central_mix(self, chosen_qs: torch.Tensor, states: torch.Tensor, target: bool = False) -> torch.Tensor:
+        """``Q̂* [B, T]`` from central utilities at the given actions ``[B, T, N(, c)]``."""
+        return (self.target_central_mixer if target else self.central_mixer)(chosen_qs, states)
+
+
+class MlpWeightedQMIXPolicy(WeightedQMIXPolicy):
+    """``WeightedQMIXPolicy`` with feed-forward agents (QMIX and central)."""
 
     default_agent = "mlp"

@@ -1,0 +1,209 @@
+"""Weighted QMIX (Rashid et al. 2020): OW-QMIX and CW-QMIX (algorithms.md §4.3, §4.6, §5.6).
+
+Hyperparameters (paper defaults = presets ``ow_qmix`` / ``cw_qmix``): QMIX's settings — Adam lr
+1e-3, batch 128 of a 5000-episode buffer, 8 episodes per iteration, TD(λ = 0.6) on the central
+target, ε 1 -> 0.05 over 100k steps, GRU 64, target copy of all four networks every 200 episodes,
+clip 10 over all parameters, γ 0.99 — with the original-layout QMixer (E 32, 2 hypernet layers
+of width 64), a central GRU agent (64) and an unrestricted central mixer (256), weight ``w`` α = 0.1
+and loss coefficients ``qmix_loss`` = ``central_loss`` = 1.
+
+Per training call (shapes: B episodes, T transitions, N agents, A actions):
+
+    ū_t      = argmax_{avail} Q_i(τ_t, ·)                    online QMIX agents      [B, T+1, N]
+    Q̄_t      = Q̂*_target(s_t, Q̂_i^target(τ_t, ū_t))          target central nets     [B, T+1]
+    y_t      = TD(λ) of Q̄                                                             [B, T]
+    L_QMIX   = Σ m w_t (Q_tot(s_t, u_t) − y_t)² / Σ m         (no ½: reference)
+    L_central = ½ Σ m (Q̂*(s_t, u_t) − y_t)² / Σ m
+    loss     = qmix_loss · L_QMIX + central_loss · L_central
+
+with ``w_t`` from :func:`wqmix_weights` (optimistic: 1 where ``Q_tot < y``; central: 1 on the greedy
+joint action or where ``y > Q̂*_target(s_t, ū_t)``; α elsewhere).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import torch
+
+from baselines.common.exploration import masked_argmax
+from baselines.common.returns import td_lambda_targets
+from baselines.common.value_based import ValueDecompositionAlgorithm
+from baselines.policies import MlpWeightedQMIXPolicy, WeightedQMIXPolicy
+
+WEIGHTINGS = ("optimistic", "central")
+
+
+def wqmix_weights(
+    weighting: str,
+    alpha: float,
+    q_tot: torch.Tensor,
+    targets: torch.Tensor,
+    actions: torch.Tensor | None = None,
+    greedy_actions: torch.Tensor | None = None,
+    greedy_central_q: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """The per-transition weights ``w [B, T]`` of WQMIX's QMIX loss (algorithms.md §5.6).
+
+    Args:
+        weighting: ``"optimistic"`` (OW) or ``"central"`` (CW).
+        alpha: the down-weight α of the other transitions (``w``, 0.1).
+        q_tot: ``[B, T]`` QMIX's ``Q_tot(s_t, u_t)``.
+        targets: ``[B, T]`` the targets ``y_t``.
+        actions: ``[B, T, N]`` taken actions (CW only).
+        greedy_actions: ``[B, T, N]`` QMIX's greedy actions ``ū_t`` (CW only).
+        greedy_central_q: ``[B, T]`` ``Q̂*_target(s_t, ū_t)`` (CW only).
+
+    OW: 1 where ``Q_tot < y``, else α. CW: 1 where every agent's action is greedy, or ``y > Q̂*(s, ū)``, else α.
+    """
+    ones = torch.ones_like(targets)
+    if weighting == "optimistic":
+        return torch.where(q_tot.detach() < targets, ones, ones * alpha)
+    if weighting == "central":
+        if actions is None or greedy_actions is None or greedy_central_q is None:
+            raise ValueError("wqmix_weights: the central weighting needs actions, greedy_actions and greedy_central_q")
+        is_greedy = (actions == greedy_actions).all(dim=-1)  # [B, T]
+        return torch.where(is_greedy | (targets > greedy_central_q), ones, ones * alpha)
+    raise ValueError(f"weighting must be one of {WEIGHTINGS}, got {weighting!r}")
+
+
+class WQMIX(ValueDecompositionAlgorithm):
+    """Weighted QMIX: a monotonic ``Q_tot`` pulled towards an unrestricted central ``Q̂*`` by a weighted loss.
+
+    Use :class:`OWQMIX` or :class:`CWQMIX` (presets ``ow_qmix`` / ``cw_qmix``), or this class with ``weighting``.
+
+    Args:
+        weighting: ``"optimistic"`` (OW-QMIX) or ``"central"`` (CW-QMIX).
+        hysteretic_qmix: the reference's switch for the same choice (True = optimistic); when given it
+            must agree with ``weighting``.
+        w: α, the weight of the down-weighted transitions (0.1).
+        qmix_loss, central_loss: the two loss coefficients (1, 1).
+        mixing_embed_dim, hypernet_embed, hypernet_layers: QMixer sizes (32, 64, 2).
+        monotonic, positive: QMixer options (``abs``; False is an ablation).
+        central_rnn_hidden_dim: hidden size of the central agent (64; honoured, unlike the reference).
+        central_mixing_embed_dim, central_action_embed: central mixer width (256) and values per action (1).
+        central_mixer: ``"ff"`` only (the feed-forward central mixer of §4.6).
+        (others): see :class:`~baselines.common.value_based.ValueDecompositionAlgorithm`.
+    """
+
+    policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": WeightedQMIXPolicy, "MlpPolicy": MlpWeightedQMIXPolicy}
+    mixer = "qmixer"
+    #: the weighting fixed by a subclass (None: from the keyword)
+    fixed_weighting: ClassVar[str | None] = None
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 1e-3,
+        *,
+        weighting: str | None = None,
+        hysteretic_qmix: bool | None = None,
+        w: float = 0.1,
+        qmix_loss: float = 1.0,
+        central_loss: float = 1.0,
+        mixing_embed_dim: int = 32,
+        hypernet_embed: int = 64,
+        hypernet_layers: int = 2,
+        monotonic: bool = True,
+        positive: str = "abs",
+        central_rnn_hidden_dim: int = 64,
+        central_mixing_embed_dim: int = 256,
+        central_action_embed: int = 1,
+        central_mixer: str = "ff",
+        **kwargs: Any,
+    ) -> None:
+        name = type(self).__name__
+        weighting = self._resolve_weighting(name, weighting, hysteretic_qmix)
+        if not 0.0 <= float(w) <= 1.0:
+            raise ValueError(f"{name}: w (α) must be in [0, 1], got {w}")
+        if central_mixer != "ff":
+            raise ValueError(f"{name}: only central_mixer='ff' (algorithms.md §4.6) is implemented, got {central_mixer!r}")
+        self.weighting = weighting
+        self.w = float(w)
+        self.qmix_loss = float(qmix_loss)
+        self.central_loss = float(central_loss)
+        kwargs.setdefault(
+            "mixer_kwargs",
+            dict(
+                mixing_embed_dim=mixing_embed_dim,
+                hypernet_embed=hypernet_embed,
+                hypernet_layers=hypernet_layers,
+                monotonic=monotonic,
+                positive=positive,
+            ),
+        )
+        central = dict(
+            central_rnn_hidden_dim=central_rnn_hidden_dim,
+            central_mixing_embed_dim=central_mixing_embed_dim,
+            central_action_embed=central_action_embed,
+        )
+        kwargs["policy_kwargs"] = {**central, **(kwargs.get("policy_kwargs") or {})}
+        super().__init__(policy, env, learning_rate, **kwargs)
+        self.algo_name = "ow_qmix" if weighting == "optimistic" else "cw_qmix"  # saved: `depp eval` and load find the class
+
+    @classmethod
+    def _resolve_weighting(cls, name: str, weighting: str | None, hysteretic_qmix: bool | None) -> str:
+        from_switch = None if hysteretic_qmix is None else ("optimistic" if hysteretic_qmix else "central")
+        chosen = weighting or from_switch or cls.fixed_weighting or "optimistic"
+        if chosen not in WEIGHTINGS:
+            raise ValueError(f"{name}: weighting must be one of {WEIGHTINGS}, got {chosen!r}")
+        for source, value in (("hysteretic_qmix", from_switch), ("the class", cls.fixed_weighting)):
+            if value is not None and value != chosen:
+                raise ValueError(f"{name}: weighting={chosen!r} contradicts {source} ({value!r}); OW-QMIX is optimistic, CW-QMIX central")
+        return chosen
+
+    def train(self) -> None:
+        """One gradient step of both losses over all four networks."""
+        policy = self.policy
+        batch = self.replay_buffer.sample(self.batch_size)  # B episodes, T + 1 indices
+        mask = batch.mask  # [B, T]
+        taken = batch.actions  # [B, T+1, N]
+
+        # QMIX part: online utilities, Q_tot at the taken actions, greedy actions ū
+        qs = policy.unroll(batch.obs, taken)  # [B, T+1, N, A]
+        chosen = qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]
+        q_tot = policy.mix(chosen, batch.state[:, :-1])  # [B, T]
+        greedy = masked_argmax(qs.detach(), batch.avail)  # [B, T+1, N]  ū_t
+
+        # central part: Q̂*(s_t, u_t) online, and the target Q̂*_target(s_t, ū_t)
+        central_qs = policy.central_unroll(batch.obs, taken)  # [B, T+1, N, A]
+        central_chosen = central_qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]
+        central_q = policy.central_mix(central_chosen, batch.state[:, :-1])  # [B, T]
+        with torch.no_grad():
+            target_central_qs = policy.central_unroll(batch.obs, taken, target=True)  # [B, T+1, N, A]
+            target_central_at_greedy = target_central_qs.gather(3, greedy.unsqueeze(-1)).squeeze(-1)  # [B, T+1, N]
+            target_tot = policy.central_mix(target_central_at_greedy, batch.state, target=True)  # [B, T+1]  Q̄_t
+        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_tot, self.gamma, self.td_lambda)  # [B, T]  y_t
+
+        weights = wqmix_weights(self.weighting, self.w, q_tot, targets, taken[:, :-1], greedy[:, :-1], target_tot[:, :-1])  # [B, T]
+        td_error = (q_tot - targets) * mask
+        qmix_loss = (weights * td_error**2).sum() / mask.sum()  # Σ m w (Q_tot - y)² / Σ m
+        central_error = (central_q - targets) * mask
+        central_loss = 0.5 * (central_error**2).sum() / mask.sum()  # ½ Σ m (Q̂* - y)² / Σ m
+        loss = self.qmix_loss * qmix_loss + self.central_loss * central_loss
+
+        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
+        self.log_train(loss, td_error, mask, q_tot.detach(), targets, grad_norm)
+        self.logger.record("train/qmix_loss", float(qmix_loss.detach()))
+        self.logger.record("train/central_loss", float(central_loss.detach()))
+        self.logger.record("train/weight_mean", float((weights * mask).sum() / mask.sum()))
+
+    def central_q_values(self, central_qs: torch.Tensor, actions: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
+        """Online ``Q̂* [...]`` of joint ``actions [..., N]`` from central utilities ``[..., N, A]`` (diagnostics)."""
+        chosen = central_qs.gather(-1, actions.unsqueeze(-1)).squeeze(-1)
+        return self.policy.central_mix(chosen, states)
+
+
+class OWQMIX(WQMIX):
+    """Optimistically-weighted QMIX (the paper's "WQMIX" column): weight 1 where ``Q_tot < y``, α elsewhere."""
+
+    algo_name = "ow_qmix"
+    fixed_weighting = "optimistic"
+
+
+class CWQMIX(WQMIX):
+    """Centrally-weighted QMIX: weight 1 on the greedy joint action or where ``y > Q̂*(s, ū)``, α elsewhere."""
+
+    algo_name = "cw_qmix"
+    fixed_weighting = "central"
