@@ -20,10 +20,13 @@ for _env_id, (_kwargs, _description) in DISCRETE_PP_IDS.items():
 
 __all__ = ["DISCRETE_PP_IDS", "register"]
 
-# ---- battle (depp_envs/battle, battle.md): one id per SMAC map of simulator part 1
+# ---- battle (depp_envs/battle, battle.md): one id per SMAC map (part 1: 13 maps; part 2: maps
+# with walls and special units, each added once its sizes test passes)
 _BATTLE_MAPS = (
     "3m", "8m", "25m", "2s3z", "3s5z", "5m_vs_6m", "8m_vs_9m", "10m_vs_11m", "27m_vs_30m",
     "3s5z_vs_3s6z", "3s_vs_3z", "3s_vs_4z", "3s_vs_5z",
+    "1c3s5z", "2s_vs_1sc", "2m_vs_1z", "corridor", "6h_vs_8z", "2c_vs_64zg", "so_many_baneling", "bane_vs_bane",
+    "MMM", "MMM2",
 )  # fmt: skip
 for _map in _BATTLE_MAPS:
     register(
@@ -33,6 +36,13 @@ for _map in _BATTLE_MAPS:
         kwargs={"map_name": _map},
         description=f"SMAC map {_map} (micro battle, no StarCraft II)",
     )
+register(
+    "depp/Battle-custom-v0",
+    entry_point="depp_envs.battle.env:BattleEnv",
+    module="depp_envs.battle_v0",
+    kwargs={"map_name": "custom"},
+    description="user-defined micro battle: make(..., map=<dict or JSON path>) (docs/battle.md)",
+)
 
 # ---------------------------------------------------------------- Continuous Predator-Prey (issue 4)
 # FACMAC 3a / 6a / 9a with the heuristic prey; "-discrete" ids use the 5-action extension.

@@ -10,6 +10,9 @@ Every tick (phase P1), from the start-of-tick state, each alive enemy:
 - with a target, behaves as attack(target); without, continues its attack-move to the map's point
   and stands there, still acquiring (E6).
 
+On 2c_vs_64zg (E7, order kind ``"attack_colossi"``) each enemy instead always targets the nearest
+alive ally Colossus, chosen at the first tick and replaced only when that Colossus dies.
+
 The AI writes the enemies' orders into the engine's order arrays; movement and firing are then
 the same code as for the agents' units.
 """
@@ -28,6 +31,9 @@ ATTACK = 2  # same value as depp_envs.battle.sim.ATTACK (imported lazily there)
 
 def update_enemy_orders(sim: BattleSim) -> None:
     """P1: drop, keep or acquire each enemy's target and write the enemy orders."""
+    if sim.layout.enemy_order_kind == "attack_colossi":
+        _attack_colossi(sim)
+        return
     nA, U = sim.n_agents, sim.n_units
     alive = sim.alive
     alive_flat = alive.ravel()
@@ -94,3 +100,67 @@ def update_enemy_orders(sim: BattleSim) -> None:
             new_target[kb[found], ke[found]] = best[found]
     kind_e[...] = np.where(keep, ATTACK, sim.default_enemy_kind)
     target_e[...] = np.where(keep, new_target, 0)
+    if sim._has_heal and sim.is_healer[nA:].any():
+        _enemy_healers(sim)
+
+
+HEAL, MOVE, IDLE = 3, 1, 0  # same values as in depp_envs.battle.sim
+HEAL_ACQUIRE = 5.0  # E10: heal targets within 5 + radii
+HEALER_STAND = 1.0  # E10: a healer without a target stands within 1.0 of its side's centroid
+
+
+def _enemy_healers(sim: BattleSim) -> None:
+    """E10: enemy Medivacs heal the lowest-HP-fraction damaged Biological ally in range (ties:
+    nearest, then lowest slot), keep it until full, dead or out of range; else follow the centroid."""
+    nA, U = sim.n_agents, sim.n_units
+    healers = nA + np.flatnonzero(sim.is_healer[nA:])
+    others = np.arange(nA, U)
+    alive = sim.alive
+    for h in healers:  # at most one enemy Medivac per SMAC map
+        hx, hy = sim.x[:, h : h + 1], sim.y[:, h : h + 1]
+        ox, oy = sim.x[:, nA:], sim.y[:, nA:]
+        d2 = (ox - hx) ** 2 + (oy - hy) ** 2
+        lim = HEAL_ACQUIRE + sim.radius[h] + sim.radius[nA:]
+        frac = sim.hp[:, nA:] / sim.hp_max[nA:]
+        cand = alive[:, nA:] & sim.heal_ok[h, nA:][None, :] & (frac < 1.0) & (d2 <= lim * lim)
+        cur = sim.order_target[:, h] - nA
+        cur_safe = np.clip(cur, 0, U - nA - 1)
+        rows = np.arange(sim.num_envs)
+        keep = (sim.order_kind[:, h] == HEAL) & (cur >= 0) & cand[rows, cur_safe] & alive[:, h]
+        minf = np.where(cand, frac, np.inf).min(axis=1, keepdims=True)
+        best = np.where(cand & (frac == minf), d2, np.inf).argmin(axis=1)
+        found = cand.any(axis=1)
+        new_t = np.where(keep, cur_safe, best)
+        has = keep | found
+        # without a target: toward the centroid of the side's alive non-healer units
+        body = alive[:, nA:] & ~sim.is_healer[None, nA:]
+        n = np.maximum(body.sum(axis=1), 1)
+        cx = (ox * body).sum(axis=1) / n
+        cy = (oy * body).sum(axis=1) / n
+        far = (sim.x[:, h] - cx) ** 2 + (sim.y[:, h] - cy) ** 2 > HEALER_STAND**2
+        sim.order_kind[:, h] = np.where(has, HEAL, np.where(far & body.any(axis=1), MOVE, IDLE))
+        sim.order_target[:, h] = np.where(has, others[new_t], 0)
+        sim.goal_x[:, h] = np.where(has, sim.goal_x[:, h], cx)
+        sim.goal_y[:, h] = np.where(has, sim.goal_y[:, h], cy)
+
+
+def _attack_colossi(sim: BattleSim) -> None:
+    """E7: every enemy attacks the nearest alive ally cliff-walker (Euclidean; ties: lowest slot)."""
+    nA = sim.n_agents
+    alive = sim.alive
+    kind_e = sim.order_kind[:, nA:]
+    target_e = sim.order_target[:, nA:]
+    flat_t = sim._row_offset + target_e
+    keep = (kind_e == ATTACK) & alive.ravel()[flat_t]
+    need = alive[:, nA:] & ~keep
+    if not need.any():
+        return
+    colossus = sim.mobility[:nA] == 1  # CLIFF_WALKER
+    kb, ke = np.nonzero(need)
+    ddx = sim.x[kb, :nA] - sim.x[kb, nA + ke][:, None]
+    ddy = sim.y[kb, :nA] - sim.y[kb, nA + ke][:, None]
+    ok = colossus[None, :] & alive[kb, :nA] & sim.can_target[nA + ke, :nA]
+    found = ok.any(axis=1)
+    best = np.where(ok, ddx * ddx + ddy * ddy, np.inf).argmin(axis=1)
+    kind_e[kb[found], ke[found]] = ATTACK
+    target_e[kb[found], ke[found]] = best[found]

@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from depp_envs.battle.features import FeatureBuilder, FeatureFlags
-from depp_envs.battle.maps import BattleLayout, Scenario, compile_map, compile_scenario, get_map
+from depp_envs.battle.maps import BattleLayout, Scenario, compile_map, compile_scenario, custom_map, get_map
 from depp_envs.battle.sim import BattleSim
 from depp_envs.core.batched import BatchedMultiAgentEnv, resolve_episode_limit
 
@@ -43,6 +43,8 @@ class BattleEnv(BatchedMultiAgentEnv):
     Args:
         map_name: one of :func:`depp_envs.battle.maps.map_names` (default ``"8m"``, as in SMAC).
         scenario: a hand-placed :class:`~depp_envs.battle.maps.Scenario` instead of a map (tests).
+        map: a user-defined map (dict or JSON file path, :func:`depp_envs.battle.maps.custom_map`);
+            ``map_name="custom"`` (id ``depp/Battle-custom-v0``) requires it.
         num_envs: number of battles B.
         step_mul: ticks per agent step (8 = 0.5 game seconds).
         move_amount: move-target offset of the four move actions.
@@ -73,6 +75,7 @@ class BattleEnv(BatchedMultiAgentEnv):
         map_name: str = "8m",
         *,
         scenario: Scenario | None = None,
+        map: Any = None,  # the documented keyword of depp/Battle-custom-v0 (shadows the builtin here)
         num_envs: int = 1,
         step_mul: int = 8,
         move_amount: float = 2,
@@ -156,6 +159,10 @@ class BattleEnv(BatchedMultiAgentEnv):
             if not isinstance(scenario, Scenario):
                 raise ValueError(f"scenario must be a depp_envs.battle.maps.Scenario, got {type(scenario).__name__}")
             layout = compile_scenario(scenario, fix_type_bits=fix_type_bits, path_planning=path_planning)
+        elif map is not None or map_name == "custom":
+            if map is None:
+                raise ValueError("map_name='custom' (depp/Battle-custom-v0) needs map=<dict or JSON file path>; see docs/battle.md")
+            layout = compile_map(custom_map(map), fix_type_bits=fix_type_bits, path_planning=path_planning)
         else:
             if not isinstance(map_name, str):
                 raise ValueError(f"map_name must be a string, got {map_name!r}")
@@ -265,7 +272,14 @@ class BattleEnv(BatchedMultiAgentEnv):
         alive = sim.alive
         allies_alive = alive[:, :nA].any(axis=1)
         enemies_alive = alive[:, nA:].any(axis=1)
-        if self.layout.termination:
+        if self.layout.termination and self.layout.map_type == "MMM":
+            # §7.8 rule 1: only non-Medivac units count; an ally Medivac alone is a loss
+            body = alive & ~sim.is_healer[None, :]
+            lost_battle = ~body[:, :nA].any(axis=1)
+            won = ~lost_battle & ~body[:, nA:].any(axis=1)
+            draw = np.zeros(self.num_envs, dtype=bool)
+            terminated = lost_battle | won
+        elif self.layout.termination:
             lost_battle = ~allies_alive & enemies_alive
             won = allies_alive & ~enemies_alive
             draw = ~allies_alive & ~enemies_alive

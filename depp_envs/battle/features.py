@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from depp_envs.battle.maps import BattleLayout
-from depp_envs.battle.units import UNIT_TABLE
+from depp_envs.battle.units import EFFECT_HEAL, UNIT_TABLE
 
 if TYPE_CHECKING:
     from depp_envs.battle.sim import BattleSim
@@ -101,6 +101,8 @@ class FeatureBuilder:
         # state cooldown feature: SMAC's normaliser; energy / max energy for units with energy (Medivac)
         self.cd_norm = UNIT_TABLE.cooldown_normaliser[t]
         self.uses_energy = UNIT_TABLE.energy_max[t] > 0
+        self.is_healer = UNIT_TABLE.effect[t] == EFFECT_HEAL
+        self.healers = np.flatnonzero(self.is_healer[:nA])
         self.others = np.array([[j for j in range(nA) if j != i] for i in range(nA)], dtype=np.int64).reshape(nA, nA - 1)
         m = int(flags.move_amount)
         self.grid_offsets = np.array([(0, 2 * m), (0, -2 * m), (2 * m, 0), (-2 * m, 0), (m, m), (-m, -m), (m, -m), (-m, m)], dtype=np.int64)
@@ -147,6 +149,13 @@ class FeatureBuilder:
         avail[:, :, 4] = terrain.walkable_cells(np.floor(ax + half).astype(np.int64), cy) & agent_alive
         avail[:, :, 5] = terrain.walkable_cells(np.floor(ax - half).astype(np.int64), cy) & agent_alive
         attackable = (dist[:, :, nA:] <= SHOOT_RANGE) & alive[:, None, nA:] & agent_alive[:, :, None]
+        if self.healers.size:
+            # §7.3: a healer's slot 6 + j is ally j (alive, not a healer, within 6; full HP allowed)
+            h = self.healers
+            n = min(nA, nE)
+            healable = (dist[:, h, :n] <= SHOOT_RANGE) & (alive[:, None, :n] & ~self.is_healer[None, None, :n])
+            attackable[:, h, :] = False
+            attackable[:, h, :n] = healable & agent_alive[:, h, None]
         avail[:, :, N_BASE_ACTIONS:] = attackable
 
         # ---- observations (§7.4)

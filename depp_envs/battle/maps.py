@@ -5,8 +5,8 @@ A :class:`MapSpec` describes a SMAC map; :func:`compile_map` turns it (or a test
 their lattice spawn points (§2.4), the enemy orders and the unit-type bits (§7.6). The engine and
 the features only ever read a ``BattleLayout``.
 
-Part 1 provides the 13 open-field maps; part 2 adds the other 10 SMAC maps as more table rows
-(plus their terrain grids and enemy-order kinds).
+Part 1 provides the 13 open-field maps; part 2 adds the SMAC maps with walls as more table rows
+(their grids are in :mod:`depp_envs.battle.layouts`) and the enemy-order kinds they need.
 """
 
 from __future__ import annotations
@@ -72,12 +72,15 @@ class EnemyOrder:
     """The enemy side's order at reset (battle.md §2.2, §5).
 
     ``kind="attack_move"`` sends every enemy to ``point`` (acquiring targets on the way);
-    ``kind="none"`` leaves them without an order (they still acquire targets in range).
-    Part 2 adds the map-specific kinds (random point, attack the Colossi).
+    ``kind="none"`` leaves them without an order (they still acquire targets in range);
+    ``kind="random_point"`` attack-moves to ``point + u * span`` with u ~ U[0, 1) drawn at each
+    reset (2m_vs_1z, §2.2 / §8.2); ``kind="attack_colossi"`` makes every enemy attack the nearest
+    alive ally Colossus (2c_vs_64zg, §5 E7).
     """
 
     kind: str = "attack_move"
     point: tuple[float, float] | None = None
+    span: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -117,6 +120,17 @@ MAPS: dict[str, MapSpec] = {
         "25m": _same(_A, _E, (("marine", 25),), 150, ("T", "T"), "marines"),
         "2s3z": _same(_A, _E, (("stalker", 2), ("zealot", 3)), 120, ("P", "P"), "stalkers_and_zealots"),
         "3s5z": _same(_A, _E, (("stalker", 3), ("zealot", 5)), 150, ("P", "P"), "stalkers_and_zealots"),
+        "1c3s5z": _same(_A, _E, (("colossus", 1), ("stalker", 3), ("zealot", 5)), 180, ("P", "P"), "colossi_stalkers_zealots"),
+        "MMM": _same(_A, _E, (("medivac", 1), ("marauder", 2), ("marine", 7)), 150, ("T", "T"), "MMM"),
+        "MMM2": _same(
+            _A,
+            _E,
+            (("medivac", 1), ("marauder", 2), ("marine", 7)),
+            180,
+            ("T", "T"),
+            "MMM",
+            enemy_units=(("medivac", 1), ("marauder", 3), ("marine", 8)),
+        ),
         "5m_vs_6m": _same(_A, _E, (("marine", 5),), 70, ("T", "T"), "marines", enemy_units=(("marine", 6),)),
         "8m_vs_9m": _same(_A, _E, (("marine", 8),), 120, ("T", "T"), "marines", enemy_units=(("marine", 9),)),
         "10m_vs_11m": _same(_A, _E, (("marine", 10),), 150, ("T", "T"), "marines", enemy_units=(("marine", 11),)),
@@ -129,6 +143,188 @@ MAPS: dict[str, MapSpec] = {
         "3s_vs_5z": _same(_A, _E, (("stalker", 3),), 250, ("P", "P"), "stalkers", "open", enemy_units=(("zealot", 5),)),
     }.items()
 }
+
+
+def _special(allies, enemies, limit, races, map_type, terrain, order) -> dict:
+    return {
+        "allies": tuple(Group(p, u) for p, u in allies),
+        "enemies": tuple(Group(p, u) for p, u in enemies),
+        "limit": limit,
+        "races": races,
+        "map_type": map_type,
+        "terrain": terrain,
+        "enemy_order": order,
+    }
+
+
+#: battle.md §2.1 / §2.2: maps with walls whose units and mechanics exist in the engine
+MAPS.update(
+    {
+        name: MapSpec(name=name, **data)
+        for name, data in {
+            "2s_vs_1sc": _special(
+                [((11.12, 10.34), (("stalker", 1),)), ((16.98, 10.37), (("stalker", 1),))],
+                [((13.92, 20.04), (("spine_crawler", 1),))],
+                300, ("P", "Z"), "stalkers", "2s_vs_1sc", EnemyOrder("none"),
+            ),
+            "corridor": _special(
+                [((19.04, 19.12), (("zealot", 6),))],
+                [((27.91, 28.24), (("zergling", 24),))],
+                400, ("P", "Z"), "zealots", "corridor", EnemyOrder("attack_move", (4.47, 4.33)),
+            ),
+            "6h_vs_8z": _special(
+                [((14.60, 9.49), (("hydralisk", 6),))],
+                [((14.41, 16.76), (("zealot", 8),))],
+                150, ("Z", "P"), "hydralisks", "6h_vs_8z", EnemyOrder("attack_move", (14.60, 9.49)),
+            ),
+            "2c_vs_64zg": _special(
+                [((16.0, 16.0), (("colossus", 2),))],
+                [((16.0, 9.0), (("zergling", 64),))],
+                400, ("P", "Z"), "colossus", "2c_vs_64zg", EnemyOrder("attack_colossi"),
+            ),
+            "so_many_baneling": _special(
+                [((11.47, 12.02), (("zealot", 7),))],
+                [((27.91, 28.24), (("baneling", 32),))],
+                100, ("P", "Z"), "zealots", "so_many_baneling", EnemyOrder("attack_move", (4.47, 4.33)),
+            ),
+            "bane_vs_bane": _special(
+                [((16.0, 11.0), (("zergling", 20),)), ((16.0, 8.0), (("baneling", 4),))],
+                [((16.0, 21.0), (("zergling", 20),)), ((16.0, 24.0), (("baneling", 4),))],
+                200, ("Z", "Z"), "bane", "octagon", EnemyOrder("attack_move", (16.0, 8.0)),
+            ),
+            "2m_vs_1z": _special(
+                [((13.0, 12.0), (("marine", 1),)), ((19.0, 12.0), (("marine", 1),))],
+                [((16.0, 19.0), (("zealot", 1),))],
+                150, ("T", "P"), "marines", "octagon", EnemyOrder("random_point", (13.0, 12.0), (6.0, 0.0)),
+            ),
+        }.items()
+    }
+)  # fmt: skip
+
+
+# ---------------------------------------------------------------------------------------- custom maps
+
+_CUSTOM_KEYS = {"name", "allies", "enemies", "limit", "terrain", "enemy_order", "races", "map_type"}
+_ORDER_KINDS = ("attack_move", "none", "random_point", "attack_colossi")
+
+
+def _point(value, where: str) -> tuple[float, float]:
+    ok = isinstance(value, (list, tuple)) and len(value) == 2
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok:
+        raise ValueError(f"custom map: {where} must be a point [x, y] of two numbers, got {value!r}")
+    x, y = float(value[0]), float(value[1])
+    if not (0.0 <= x < MAP_SIZE and 0.0 <= y < MAP_SIZE):
+        raise ValueError(f"custom map: {where} {value!r} lies outside the map [0, {MAP_SIZE})^2")
+    return x, y
+
+
+def _groups(value, side: str) -> tuple[Group, ...]:
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ValueError(f"custom map: '{side}' must be a non-empty list of groups {{'point': [x, y], 'units': {{name: count}}}}")
+    groups = []
+    for k, g in enumerate(value):
+        where = f"{side}[{k}]"
+        if not isinstance(g, dict) or set(g) != {"point", "units"}:
+            raise ValueError(f"custom map: {where} must be a dict with exactly the keys 'point' and 'units', got {g!r}")
+        units = g["units"]
+        items = list(units.items()) if isinstance(units, dict) else units
+        if not isinstance(items, (list, tuple)) or not items:
+            raise ValueError(f"custom map: {where}['units'] must map unit names to counts, e.g. {{'marine': 3}}")
+        parsed = []
+        for item in items:
+            if not isinstance(item, (list, tuple)) or len(item) != 2:
+                raise ValueError(f"custom map: {where}['units'] entry {item!r} must be (unit name, count)")
+            name, count = item
+            UNIT_TABLE.id_of(name)
+            if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+                raise ValueError(f"custom map: {where}: the count of {name!r} must be a positive int, got {count!r}")
+            parsed.append((str(name), int(count)))
+        groups.append(Group(_point(g["point"], f"{where}['point']"), tuple(parsed)))
+    return tuple(groups)
+
+
+def custom_map(data) -> MapSpec:
+    """A :class:`MapSpec` from the user-defined map format (a dict, or a path to a JSON file).
+
+    Keys: ``allies`` and ``enemies`` (lists of spawn groups ``{"point": [x, y], "units": {name:
+    count}}``), ``limit`` (episode limit in agent steps), optional ``terrain`` (``"band"``,
+    ``"open"`` (default), a SMAC layout name such as ``"corridor"``, or 32 strings of 32 cells in
+    the §2.3 legend, row y = 31 first), optional ``enemy_order`` (``{"kind": "attack_move", "point":
+    [x, y]}`` (default: the first ally group's point), ``{"kind": "none"}``, ``{"kind":
+    "random_point", "point": [x, y], "span": [dx, dy]}`` or ``{"kind": "attack_colossi"}``),
+    optional ``races`` (``["T", "Z"]``; default: the race of each side's first unit), optional
+    ``map_type`` (a SMAC map type for its type bits; default: one bit per distinct unit type,
+    none if there is only one), optional ``name``.
+    """
+    if isinstance(data, (str, bytes)) or hasattr(data, "__fspath__"):
+        import json
+        from pathlib import Path
+
+        path = Path(data)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"custom map: cannot read JSON map file {str(path)!r}: {exc}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"custom map: map must be a dict or a path to a JSON file, got {type(data).__name__}")
+    unknown = set(data) - _CUSTOM_KEYS
+    if unknown:
+        raise ValueError(f"custom map: unknown keys {sorted(unknown)}; allowed: {sorted(_CUSTOM_KEYS)}")
+    for key in ("allies", "enemies", "limit"):
+        if key not in data:
+            raise ValueError(f"custom map: missing required key {key!r}")
+    allies = _groups(data["allies"], "allies")
+    enemies = _groups(data["enemies"], "enemies")
+    limit = data["limit"]
+    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+        raise ValueError(f"custom map: 'limit' must be a positive int (agent steps), got {limit!r}")
+    terrain = data.get("terrain", "open")
+    if isinstance(terrain, (list, tuple)):
+        terrain = list(terrain)
+    try:
+        Terrain(terrain)
+    except ValueError as exc:
+        raise ValueError(f"custom map: bad 'terrain': {exc}") from None
+    order = data.get("enemy_order", {"kind": "attack_move", "point": list(allies[0].point)})
+    if not isinstance(order, dict) or order.get("kind") not in _ORDER_KINDS:
+        raise ValueError(f"custom map: 'enemy_order' must be a dict with 'kind' one of {_ORDER_KINDS}, got {order!r}")
+    kind = order["kind"]
+    extra = set(order) - {"kind", "point", "span"}
+    if extra:
+        raise ValueError(f"custom map: unknown enemy_order keys {sorted(extra)}")
+    point = _point(order["point"], "enemy_order['point']") if kind in ("attack_move", "random_point") else None
+    span = (0.0, 0.0)
+    if kind == "random_point":
+        sp = order.get("span")
+        if not (isinstance(sp, (list, tuple)) and len(sp) == 2 and all(isinstance(v, (int, float)) for v in sp)):
+            raise ValueError(f"custom map: a random_point order needs 'span': [dx, dy], got {sp!r}")
+        span = (float(sp[0]), float(sp[1]))
+    names = [n for side in (allies, enemies) for g in side for n, _ in g.units]
+    if kind == "attack_colossi" and not any(n == "colossus" for g in allies for n, _ in g.units):
+        raise ValueError("custom map: an 'attack_colossi' enemy order needs at least one ally Colossus")
+    races = data.get("races")
+    if races is None:
+        races = tuple(UNIT_TABLE.rows[UNIT_TABLE.id_of(side[0].units[0][0])].race for side in (allies, enemies))
+    elif not (isinstance(races, (list, tuple)) and len(races) == 2 and all(r in ("T", "P", "Z") for r in races)):
+        raise ValueError(f"custom map: 'races' must be two of 'T', 'P', 'Z', got {races!r}")
+    map_type = data.get("map_type", "auto")
+    if map_type != "auto":
+        if map_type not in MAP_TYPES:
+            raise ValueError(f"custom map: unknown map_type {map_type!r}; known: {', '.join(MAP_TYPES)} (or omit it)")
+        missing = sorted(set(names) - set(MAP_TYPES[map_type]["order"]))
+        if missing:
+            raise ValueError(f"custom map: map_type {map_type!r} does not cover the unit types {missing}")
+    return MapSpec(
+        name=str(data.get("name", "custom")),
+        allies=allies,
+        enemies=enemies,
+        limit=int(limit),
+        races=(str(races[0]), str(races[1])),
+        map_type=map_type,
+        terrain=terrain,
+        enemy_order=EnemyOrder(kind, point, span),
+    )
 
 
 def map_names() -> list[str]:
@@ -205,6 +401,8 @@ class BattleLayout:
     termination: bool
     jitter_allowed: np.ndarray  # (U,) bool (structures get no spawn jitter)
     random_params: int = 0  # uniforms drawn per reset for the map's random parameters (§8.2)
+    random_span: tuple[float, float] = (0.0, 0.0)  # random_point order: enemy goal = amove + u * span
+    enemy_order_kind: str = "attack_move"  # "attack_colossi": §5 E7 replaces the enemy AI
     type_names: list[str] = field(default_factory=list)
 
     @property
@@ -261,10 +459,17 @@ def _bits(map_type: str, fix_type_bits: bool) -> tuple[tuple[str, ...], tuple[st
 
 def compile_map(spec: MapSpec, *, fix_type_bits: bool = False, path_planning: bool = True) -> BattleLayout:
     """Slot order, spawn points, enemy orders and type bits of a SMAC map."""
-    if spec.map_type not in MAP_TYPES:
+    if spec.map_type == "auto":  # custom maps: one bit per distinct unit type (type-id order), none if one type
+        distinct = sorted({UNIT_TABLE.id_of(n) for side in (spec.allies, spec.enemies) for g in side for n, _ in g.units})
+        names = tuple(UNIT_TABLE.names[t] for t in distinct)
+        bits = names if len(names) > 1 else ()
+        type_spec = {"order": names, "ally": bits, "enemy": bits, "enemy_fixed": bits}
+    elif spec.map_type not in MAP_TYPES:
         raise ValueError(f"unknown map_type {spec.map_type!r}; known: {', '.join(MAP_TYPES)}")
+    else:
+        type_spec = MAP_TYPES[spec.map_type]
     terrain = Terrain(spec.terrain, path_planning=path_planning)
-    order = MAP_TYPES[spec.map_type]["order"]
+    order = type_spec["order"]
 
     def rank(name: str) -> int:
         return order.index(name) if name in order else 0
@@ -284,7 +489,7 @@ def compile_map(spec: MapSpec, *, fix_type_bits: bool = False, path_planning: bo
     units = allies + enemies
     type_ids = np.array([e[3] for e in units], dtype=np.int64)
     n_a, n_e = len(allies), len(enemies)
-    ally_bits, enemy_bits = _bits(spec.map_type, fix_type_bits)
+    ally_bits, enemy_bits = type_spec["ally"], type_spec["enemy_fixed" if fix_type_bits else "enemy"]
     bit_index = np.full(n_a + n_e, -1, dtype=np.int64)
     for k, t in enumerate(type_ids):
         bits = ally_bits if k < n_a else enemy_bits
@@ -292,9 +497,13 @@ def compile_map(spec: MapSpec, *, fix_type_bits: bool = False, path_planning: bo
             bit_index[k] = bits.index(UNIT_TABLE.names[t])
     amove_x = np.full(n_a + n_e, np.nan)
     amove_y = np.full(n_a + n_e, np.nan)
-    if spec.enemy_order.kind == "attack_move":
+    random_params = 0
+    random_span = (0.0, 0.0)
+    if spec.enemy_order.kind in ("attack_move", "random_point"):
         amove_x[n_a:], amove_y[n_a:] = spec.enemy_order.point
-    elif spec.enemy_order.kind != "none":
+        if spec.enemy_order.kind == "random_point":
+            random_params, random_span = 1, spec.enemy_order.span
+    elif spec.enemy_order.kind not in ("none", "attack_colossi"):
         raise NotImplementedError(f"enemy order kind {spec.enemy_order.kind!r} (simulator part 2)")
     return BattleLayout(
         name=spec.name,
@@ -316,6 +525,9 @@ def compile_map(spec: MapSpec, *, fix_type_bits: bool = False, path_planning: bo
         initial_orders={},
         termination=True,
         jitter_allowed=UNIT_TABLE.mobility[type_ids] != STRUCTURE,
+        random_params=random_params,
+        random_span=random_span,
+        enemy_order_kind=spec.enemy_order.kind,
         type_names=[UNIT_TABLE.names[t] for t in type_ids],
     )
 

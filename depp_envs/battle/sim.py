@@ -11,8 +11,10 @@ battles and units at once:
 - P6 damage resolution, shields before armor, in the canonical hit order (§3.2),
 - P7 deaths, P8 regeneration (§3.4).
 
-The only Python loops are over the ticks of a step (in the env) and over mobility classes; every
-phase is vectorised over battles and units. Per-type data are gathered from the unit table
+The only Python loops are over the ticks of a step (in the env), over mobility classes and over
+the (at most one) enemy Medivac of a map (§5 E10); every phase is vectorised over battles and
+units. Special weapons (§3.3): Colossus line splash, Baneling explosions and death bursts, Medivac
+healing; walled maps steer along the path tables of :mod:`depp_envs.battle.pathing`. Per-type data are gathered from the unit table
 (:mod:`depp_envs.battle.units`) once per map into per-slot arrays.
 """
 
@@ -26,7 +28,10 @@ from depp_envs.battle.terrain import MAP_SIZE
 from depp_envs.battle.units import (
     AIR,
     CLIFF_WALKER,
+    EFFECT_HEAL,
+    EFFECT_LINE,
     EFFECT_SINGLE,
+    EFFECT_SPLASH,
     ENEMY_SPEED_OVERRIDES,
     GROUND,
     SHIELD_REGEN_DELAY_TICKS,
@@ -44,6 +49,9 @@ _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _NO_HIT = -(10**9)  # "no last hit" tick
+# special weapons (battle.md §3.3)
+LINE_HALF_LENGTH, LINE_HALF_WIDTH = 0.15, 1.4  # Colossus: rectangle along / across the attack line
+SPLASH_RADIUS = 2.2  # Baneling: centre-to-edge radius of the explosion
 
 
 def splitmix_uniform(key: np.ndarray, slot: np.ndarray, counter: np.ndarray) -> np.ndarray:
@@ -110,6 +118,16 @@ class BattleSim:
         target_air = self.mobility == AIR
         self.can_target = (T.targets_ground[t][:, None] & ~target_air[None, :]) | (T.targets_air[t][:, None] & target_air[None, :])
         self.can_target &= self.is_enemy[:, None] != self.is_enemy[None, :]
+        self.is_healer = self.effect == EFFECT_HEAL
+        self.can_target &= ~self.is_healer[:, None]  # a healer's "weapon" never damages
+        # heal_ok[a, t]: healer a may heal t (same side, Biological, not a healer, §3.3)
+        self.heal_ok = (
+            self.is_healer[:, None]
+            & (self.is_enemy[:, None] == self.is_enemy[None, :])
+            & T.biological[t][None, :]
+            & ~self.is_healer[None, :]
+        )
+        self.heal_rate = np.where(self.is_healer, T.damage[t], 0.0) / TICKS_PER_SECOND
         self.raw_damage = (
             T.damage[t][:, None] + T.bonus_light[t][:, None] * T.light[t][None, :] + T.bonus_armored[t][:, None] * T.armored[t][None, :]
         )
@@ -166,6 +184,12 @@ class BattleSim:
         self.tick_count = np.zeros(B, dtype=np.int64)
         self.episode_key = np.zeros(B, dtype=np.uint64)
         self._has_heal = bool(np.any(self.effect == 3))
+        self._special = bool(np.any((self.effect == EFFECT_LINE) | (self.effect == EFFECT_SPLASH)))
+        self._splash_hittable = self.mobility != AIR  # line and splash hit ground, cliff-walker, structure
+        self._is_splash = self.effect == EFFECT_SPLASH
+        #: Baneling death bursts scheduled for the next tick's damage phase (§3.3, §6 P7)
+        self.pending_burst = np.zeros((B, U), dtype=bool)
+        self._exploded = np.zeros((B, U), dtype=bool)
 
     # ------------------------------------------------------------------ reset
     @property
@@ -209,8 +233,14 @@ class BattleSim:
         self.order_target[c] = target
         self.goal_x[c] = goal_x
         self.goal_y[c] = goal_y
+        if lay.random_params:  # 2m_vs_1z: the enemy attack point is point + u * span, u drawn per reset
+            u = uniforms[:, 2 * U : 2 * U + 1]
+            self.goal_x[c, self.n_agents :] = goal_x[self.n_agents :] + u * lay.random_span[0]
+            self.goal_y[c, self.n_agents :] = goal_y[self.n_agents :] + u * lay.random_span[1]
         self.attack_count[c] = 0
         self.fired_target[c] = -1
+        self.pending_burst[c] = False
+        self._exploded[c] = False
         self.tick_count[c] = 0
         key_u = uniforms[:, -2:]
         hi = np.floor(key_u[:, 0] * 4294967296.0).astype(np.uint64)
@@ -230,7 +260,12 @@ class BattleSim:
             return ATTACK, target, 0.0, 0.0
         if kind == "attack_move":
             return ATTACK_MOVE, 0, float(order[1][0]), float(order[1][1])
-        raise ValueError(f"order of slot {slot}: kind must be 'attack', 'move', 'attack_move' or 'stop', got {kind!r}")
+        if kind == "heal":
+            target = int(order[1])
+            if not (0 <= target < self.n_units) or not self.heal_ok[slot, target]:
+                raise ValueError(f"order of slot {slot}: cannot heal slot {target}")
+            return HEAL, target, 0.0, 0.0
+        raise ValueError(f"order of slot {slot}: kind must be 'attack', 'heal', 'move', 'attack_move' or 'stop', got {kind!r}")
 
     # ------------------------------------------------------------------ agent orders
     def issue_actions(self, actions: np.ndarray, move_amount: float) -> None:
@@ -253,9 +288,17 @@ class BattleSim:
             self.goal_y[b, i] = self.y[b, i] + dy
             kind[b, i] = MOVE
         attack = (a >= 6) & alive
+        if self._has_heal:  # a healer's action 6 + j heals ally j (§7.2)
+            heal = attack & self.is_healer[None, :nA]
+            if heal.any():
+                b, i = np.nonzero(heal)
+                t = a[b, i] - 6
+                ok = t < nA
+                ok[ok] = self.heal_ok[i[ok], t[ok]]
+                kind[b[ok], i[ok]] = HEAL
+                self.order_target[b[ok], i[ok]] = t[ok]
+                attack &= ~heal
         if attack.any():
-            if self._has_heal:
-                raise NotImplementedError("healer actions (Medivac) are part 2 of the simulator")
             b, i = np.nonzero(attack)
             t = nA + a[b, i] - 6
             ok = self.can_target[i, t]  # SC2 rejects an attack on a target the weapon cannot hit
@@ -271,6 +314,8 @@ class BattleSim:
         if self.any_collision:
             self._collide()  # P4
         self._weapons()  # P5, P6
+        if self._has_heal:
+            self._heal()  # P6: heals after the damage
         self._deaths()  # P7
         self._regenerate()  # P8
         self.tick_count += 1
@@ -284,7 +329,7 @@ class BattleSim:
         kind = self.order_kind
         alive = self.alive
         x, y = self.x, self.y
-        has_target = (kind == ATTACK) & alive
+        has_target = ((kind == ATTACK) | (kind == HEAL)) & alive if self._has_heal else (kind == ATTACK) & alive
         tx, ty, _ = self.target_positions()
         reach = self.reach_base + self.radius[self.order_target]
         dx, dy = tx - x, ty - y
@@ -405,18 +450,16 @@ class BattleSim:
         cd = self.cooldown
         cd -= alive
         has_target = (kind == ATTACK) & alive
-        if not has_target.any():
+        bursts = self.pending_burst.any() if self._special else False
+        if not has_target.any() and not bursts:
             return
         tx, ty, _ = self.target_positions()
         reach = self.reach_base + self.radius[self.order_target]
         dx, dy = tx - self.x, ty - self.y
         fire = has_target & (cd <= 1e-6) & (dx * dx + dy * dy <= reach * reach)
-        if not fire.any():
+        if not fire.any() and not bursts:
             return
         fb, fa = np.nonzero(fire)
-        effect = self.effect[fa]
-        if np.any(effect != EFFECT_SINGLE):
-            raise NotImplementedError("splash, line and heal weapons are part 2 of the simulator")
         ft = self.order_target[fb, fa]
         c = cd[fb, fa]
         period = np.where(c > -1.0, c, 0.0) + self.cooldown_period[fa]
@@ -425,14 +468,73 @@ class BattleSim:
         cd[fb, fa] = period
         self.attack_count[fb, fa] += 1
         self.fired_target[fb, fa] = ft
-        raw = self._raw_flat[fa * self.n_units + ft]
-        hits = self.hits[fa]
-        if np.all(hits == 1):
-            eb, et, er = fb, ft, raw
-        else:
-            rep = np.repeat(np.arange(fa.size), hits)  # hit 1 then hit 2 of each attacker, attackers by slot
-            eb, et, er = fb[rep], ft[rep], raw[rep]
-        self.apply_hits(eb, et, er)
+        if not self._special:
+            raw = self._raw_flat[fa * self.n_units + ft]
+            hits = self.hits[fa]
+            if np.all(hits == 1):
+                eb, et, er = fb, ft, raw
+            else:
+                rep = np.repeat(np.arange(fa.size), hits)  # hit 1 then hit 2 of each attacker, attackers by slot
+                eb, et, er = fb[rep], ft[rep], raw[rep]
+            self.apply_hits(eb, et, er)
+            return
+        self._special_hits(fb, fa, ft)
+
+    def _special_hits(self, fb: np.ndarray, fa: np.ndarray, ft: np.ndarray) -> None:
+        """§3.3 / D6 with line and splash weapons: pending Baneling bursts first (by slot), then each
+        firing attacker's hits by slot, hit 1 before hit 2, each to its affected units in slot order."""
+        U = self.n_units
+        x, y, alive = self.x, self.y, self.alive
+        pb, pa = np.nonzero(self.pending_burst)
+        self.pending_burst[...] = False
+        src_b = np.concatenate([pb, fb])
+        src_a = np.concatenate([pa, fa])
+        n_burst = pb.size
+        # affected[k, u]: the units hit by source k (bursts, then firing attackers)
+        ox, oy = x[src_b], y[src_b]  # (K, U) positions of all units of the source's battle
+        enemy_of = self.is_enemy[src_a][:, None] != self.is_enemy[None, :]
+        hittable = alive[src_b] & enemy_of & self._splash_hittable[None, :]
+        sx = x[src_b, src_a][:, None]
+        sy = y[src_b, src_a][:, None]
+        affected = np.zeros((src_a.size, U), dtype=bool)
+        effect = np.concatenate([np.full(n_burst, EFFECT_SPLASH), self.effect[fa]])
+        splash = effect == EFFECT_SPLASH
+        if splash.any():
+            d2 = (ox[splash] - sx[splash]) ** 2 + (oy[splash] - sy[splash]) ** 2
+            lim = SPLASH_RADIUS + self.radius[None, :]
+            affected[splash] = hittable[splash] & (d2 <= lim * lim)
+        line = effect == EFFECT_LINE
+        if line.any():
+            k = np.flatnonzero(line)
+            tgt = ft[k - n_burst]
+            txl, tyl = x[src_b[k], tgt][:, None], y[src_b[k], tgt][:, None]
+            ux, uy = txl - sx[k], tyl - sy[k]
+            norm = np.maximum(np.hypot(ux, uy), 1e-12)
+            ux, uy = ux / norm, uy / norm
+            rx, ry = ox[k] - txl, oy[k] - tyl
+            du = np.maximum(np.abs(rx * ux + ry * uy) - LINE_HALF_LENGTH, 0.0)
+            dv = np.maximum(np.abs(-rx * uy + ry * ux) - LINE_HALF_WIDTH, 0.0)
+            r = self.radius[None, :]
+            affected[k] = hittable[k] & (du * du + dv * dv <= r * r)
+            affected[k, tgt] = True  # the primary target is always hit
+        single = effect == EFFECT_SINGLE
+        if single.any():
+            k = np.flatnonzero(single)
+            affected[k, ft[k - n_burst]] = True
+        hits = np.concatenate([np.ones(n_burst, dtype=np.int64), self.hits[fa]])
+        max_hits = int(hits.max()) if hits.size else 1
+        sel = affected[:, None, :] & (np.arange(max_hits)[None, :, None] < hits[:, None, None])
+        kk, _, uu = np.nonzero(sel)  # lexicographic: source, hit, unit
+        if kk.size:
+            self.apply_hits(src_b[kk], uu, self._raw_flat[src_a[kk] * U + uu])
+        # Banelings that fired explode and die this tick (P7 counts the death; no second burst)
+        exploded = np.zeros_like(self._exploded)
+        boom = self._is_splash[fa]
+        if boom.any():
+            exploded[fb[boom], fa[boom]] = True
+            self.hp[fb[boom], fa[boom]] = 0.0
+            self.shield[fb[boom], fa[boom]] = 0.0
+        self._exploded = exploded
 
     def apply_hits(self, eb: np.ndarray, et: np.ndarray, raw: np.ndarray) -> None:
         """§3.2 D2-D6: apply hits (battle, target slot, raw damage) given in canonical order.
@@ -471,17 +573,42 @@ class BattleSim:
             np.subtract.at(shield, key, shield_loss)
         self.last_hit.ravel()[key] = self.tick_count[eb]
 
+    def _heal(self) -> None:
+        """§3.3: each healer with a heal order and its target in reach heals min(9/16, missing HP,
+        3 energy) per tick and spends a third of it as energy; full-HP targets are held."""
+        kind = self.order_kind
+        on = (kind == HEAL) & self.alive
+        if not on.any():
+            return
+        tx, ty, flat = self.target_positions()
+        reach = self.reach_base + self.radius[self.order_target]
+        dx, dy = tx - self.x, ty - self.y
+        hp = self.hp.ravel()
+        hpmax = self.hp_max[self.order_target]
+        on &= (dx * dx + dy * dy <= reach * reach) & self.alive.ravel()[flat] & (hp[flat] > 0.0)
+        if not on.any():
+            return
+        hb, ha = np.nonzero(on)
+        ft = flat[hb, ha]
+        amount = np.minimum(np.minimum(self.heal_rate[ha], hpmax[hb, ha] - hp[ft]), 3.0 * self.energy[hb, ha])
+        amount = np.maximum(amount, 0.0)
+        np.add.at(hp, ft, amount)
+        hp[ft] = np.minimum(hp[ft], self.hp_max[ft % self.n_units])  # two healers on one target
+        self.energy[hb, ha] -= amount / 3.0
+
     def _deaths(self) -> None:
         """P7: units at HP <= 0 die; orders on dead targets end."""
         alive = self.alive
         dead = alive & (self.hp <= 0.0)
         if not dead.any():
             return
+        if self._special:  # a Baneling killed by damage bursts at its position next tick (§3.3)
+            self.pending_burst |= dead & self._is_splash[None, :] & ~self._exploded
         alive &= ~dead
         self.hp[dead] = 0.0
         self.shield[dead] = 0.0
         _, _, flat = self.target_positions()
-        lost = (self.order_kind == ATTACK) & ~alive.ravel()[flat]
+        lost = ((self.order_kind == ATTACK) | (self.order_kind == HEAL)) & ~alive.ravel()[flat]
         self.order_kind[lost] = IDLE
 
     def _regenerate(self) -> None:

@@ -5,15 +5,18 @@ spec's legend (``#`` blocked, ``~`` cliff, ``0``-``2`` walkable with that level,
 walkable points). Cells are indexed ``32 * cy + cx``. All lookups are vectorised; positions outside
 the map read as blocked (for masks and movement) or as 1 (for the pathing/height features).
 
-Part 1 of the simulator uses only layouts whose traversable set is a rectangle (band, open); there
-every waypoint is the goal itself (§4.3 allows skipping the path tables). Grids with walls need the
-global path planning tables of §4.3; :meth:`Terrain.resolve_goals` is the one place that adds them.
+Layouts whose traversable set is a rectangle (band, open) skip the path tables: there every
+waypoint is the goal itself (§4.3). Grids with walls (the named layouts of
+:mod:`depp_envs.battle.layouts` or a custom grid) use the global path planning tables of §4.3
+(:mod:`depp_envs.battle.pathing`), looked up by fancy indexing in :meth:`Terrain.resolve_goals`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from depp_envs.battle.layouts import GRIDS
+from depp_envs.battle.pathing import N_CELLS, path_tables
 from depp_envs.battle.units import AIR, CLIFF_WALKER, GROUND, STRUCTURE
 
 MAP_SIZE = 32
@@ -32,7 +35,9 @@ def layout_rows(name: str) -> list[str]:
         return ["1" * MAP_SIZE] * MAP_SIZE
     if name == "band":
         return ["1" * MAP_SIZE if 8 <= y <= 23 else "#" * MAP_SIZE for y in range(MAP_SIZE - 1, -1, -1)]
-    raise ValueError(f"unknown terrain layout {name!r}; part 1 provides 'band' and 'open' (or pass a 32-row grid)")
+    if name in GRIDS:
+        return list(GRIDS[name])
+    raise ValueError(f"unknown terrain layout {name!r}; known: band, open, {', '.join(GRIDS)} (or pass a 32-row grid)")
 
 
 class Terrain:
@@ -82,6 +87,15 @@ class Terrain:
         self._pathing_pad = self._pathing_pad.ravel()
         self.rects = {m: self._rectangle(trav[m]) for m in (GROUND, CLIFF_WALKER, AIR)}
         self.rects[STRUCTURE] = self.rects[GROUND]
+        self._trav = trav
+        self._tables: dict = {}
+
+    def tables(self, mobility: int):
+        """The §4.3 path tables (:class:`~depp_envs.battle.pathing.PathTables`) of a mobility class."""
+        m = GROUND if mobility == STRUCTURE else int(mobility)
+        if m not in self._tables:
+            self._tables[m] = path_tables(self._trav[m])
+        return self._tables[m]
 
     @staticmethod
     def _rectangle(grid: np.ndarray) -> tuple[int, int, int, int] | None:
@@ -154,9 +168,7 @@ class Terrain:
             return qx, qy, qx, qy
         rect = self.rects[mobility]
         if rect is None:
-            raise NotImplementedError(
-                f"terrain {self.name!r}: walls need the global path planning tables of battle.md §4.3 (simulator part 2)"
-            )
+            return self._resolve_planned(mobility, px, py, qx, qy)
         cx0, cx1, cy0, cy1 = rect
         # step 2: a goal whose cell lies outside the rectangle of cells is replaced by the centre of
         # the nearest traversable cell; goals inside are kept as they are
@@ -173,3 +185,35 @@ class Terrain:
             qx.ravel()[idx] = ox
             qy.ravel()[idx] = oy
         return qx, qy, qx, qy
+
+    def _resolve_planned(
+        self, mobility: int, px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """§4.4 steps 1-3 on a grid with walls: nearest-cell goal replacement and table waypoints."""
+        tab = self.tables(mobility)
+        qx = np.minimum(np.maximum(qx, 0.0), MAP_SIZE - _EPS_EDGE)
+        qy = np.minimum(np.maximum(qy, 0.0), MAP_SIZE - _EPS_EDGE)
+        cq = np.floor(qy).astype(np.int64) * MAP_SIZE + np.floor(qx).astype(np.int64)
+        cpx = np.clip(np.floor(px), 0, MAP_SIZE - 1).astype(np.int64)
+        cpy = np.clip(np.floor(py), 0, MAP_SIZE - 1).astype(np.int64)
+        cp = cpy * MAP_SIZE + cpx
+        comp_p = tab.comp[cp]
+        on_grid = comp_p >= 0  # units off this class's grid (other classes in the same arrays) aim at q
+        kp = tab.comp_safe[cp]
+        replace = on_grid & (tab.comp[cq] != comp_p)
+        if replace.any():
+            near = tab.near_flat[kp * N_CELLS + cq]
+            qx = np.where(replace, near % MAP_SIZE + 0.5, qx)
+            qy = np.where(replace, near // MAP_SIZE + 0.5, qy)
+            cq = np.where(replace, near, cq)
+        if not self.path_planning:
+            return qx, qy, qx, qy
+        if not tab.built[kp[on_grid]].all():
+            tab.ensure(kp[on_grid])
+        w = tab.waypoint[cq * N_CELLS + cp].astype(np.int64)
+        direct = (cq == cp) | (w == cq) | (w < 0) | ~on_grid
+        if direct.all():
+            return qx, qy, qx, qy
+        ax = np.where(direct, qx, w % MAP_SIZE + 0.5)
+        ay = np.where(direct, qy, w // MAP_SIZE + 0.5)
+        return qx, qy, ax, ay

@@ -28,6 +28,17 @@ SPEC_TABLE = {
     "3s5z_vs_3s6z": (8, 9, 170, 15, 136, 230, 1670),
     "3s_vs_3z": (3, 3, 150, 9, 36, 54, 680),
     "3s_vs_4z": (3, 4, 200, 10, 42, 61, 840),
+    # simulator part 2 (issue 6): maps with walls
+    "2s_vs_1sc": (2, 1, 300, 7, 17, 27, 510),
+    "corridor": (6, 24, 400, 30, 156, 282, 1280),
+    "6h_vs_8z": (6, 8, 150, 14, 78, 140, 1480),
+    "2m_vs_1z": (2, 1, 150, 7, 16, 26, 360),
+    "2c_vs_64zg": (2, 64, 400, 70, 332, 342, 3080),
+    "so_many_baneling": (7, 32, 100, 38, 202, 397, 1480),
+    "bane_vs_bane": (24, 24, 200, 30, 336, 984, 1260),
+    "1c3s5z": (9, 9, 180, 15, 162, 270, 1870),
+    "MMM": (10, 10, 150, 16, 160, 290, 1015),
+    "MMM2": (10, 12, 180, 18, 176, 322, 1205),
 }
 
 
@@ -63,6 +74,10 @@ def test_flag_variants_of_the_spec():
     assert env.obs_dim == 102
     step = env.reset(seed=1)
     assert step.obs.shape[-1] == 102
+    env = BattleEnv("MMM2", **FIVE_FLAGS)  # §9 A1: MMM2 with the five flags
+    assert (env.obs_dim, env.state_dim) == (357, 323)
+    step = env.reset(seed=1)
+    assert step.obs.shape[-1] == 357 and step.state.shape[-1] == 323
 
 
 # 3m by hand (nA = nE = 3, nAct = 9, tb = 0, Terran): default obs 30 = 4 + 3*5 + 2*5 + 1, state 48 = 3*4 + 3*3 + 27
@@ -161,8 +176,8 @@ def test_spawn_layout_reference_extent():
 
 
 def test_bad_configuration_is_refused():
-    with pytest.raises(ValueError, match="unknown map_name 'corridor'"):
-        BattleEnv("corridor")  # part 2
+    with pytest.raises(ValueError, match="unknown map_name 'no_such_map'"):
+        BattleEnv("no_such_map")
     with pytest.raises(ValueError, match="positive_reward_mode"):
         BattleEnv("3m", positive_reward_mode="square")
     with pytest.raises(ValueError, match="obs_last_action must be a bool"):
