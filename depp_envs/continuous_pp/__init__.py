@@ -1,10 +1,10 @@
 """Continuous Predator-Prey (FACMAC 3a / 6a / 9a) with the heuristic prey (specs/continuous_pp.md).
 
-    >>> from depp_envs.continuous_pp import ContinuousPredatorPrey
-    >>> env = ContinuousPredatorPrey("3a", num_envs=256)
-    >>> step = env.reset(seed=0)
-    >>> step.obs.shape, step.state.shape
-    ((256, 3, 16), (256, 48))
+>>> from depp_envs.continuous_pp import ContinuousPredatorPrey
+>>> env = ContinuousPredatorPrey("3a", num_envs=256)
+>>> step = env.reset(seed=0)
+>>> step.obs.shape, step.state.shape
+((256, 3, 16), (256, 48))
 """
 
 from depp_envs.continuous_pp.env import (

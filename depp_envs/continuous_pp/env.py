@@ -22,9 +22,10 @@ from depp_envs.continuous_pp.physics import (
     CATCH_DISTANCE,
     PREDATOR_ACCEL,
     ParticleWorld,
+    balanced_chunk,
 )
 from depp_envs.continuous_pp.prey import HeuristicPrey
-from depp_envs.continuous_pp.streams import Float32CopyStreams, block_for
+from depp_envs.continuous_pp.streams import block_for
 from depp_envs.core.batched import BatchedMultiAgentEnv, check_unknown_kwargs, resolve_episode_limit
 from depp_envs.core.random import CopyStreams
 
@@ -41,6 +42,9 @@ DISCRETE_DIRECTIONS = np.array([[0.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [0.0, -1.0]
 #: reset distributions (spec §3): agents U(-1, 1), landmarks U(-0.9, 0.9) per coordinate
 AGENT_SPAWN = 1.0
 LANDMARK_SPAWN = 0.9
+
+#: (predator, entity, copy) elements per observation work array (cache blocking)
+OBS_CHUNK_ELEMENTS = 1 << 16
 
 _CONFIG_KEYS = [
     "scenario", "n_predators", "n_prey", "n_landmarks", "agent_view_radius", "score_function", "prey_samples",
@@ -188,7 +192,7 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
         B = self.num_envs
         # streams whose blocks hold whole draws, so nothing is discarded (see streams.py)
         self._reset_draw = 2 * self.n_entities
-        self.random = Float32CopyStreams(B, block=block_for(B, 2 * M * S))
+        self.random = CopyStreams(B, block=block_for(B, 2 * M * S), dtype=np.float32)
         self.reset_random = CopyStreams(B, block=block_for(B, self._reset_draw, max_draws=8))
 
         self.world = ParticleWorld(B, N, M, L)
@@ -200,14 +204,15 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
         self._pp_fresh = False
         self._prey_force = np.zeros((2, M, B), dtype=np.float64)
         self._force = np.zeros((2, A, B), dtype=np.float64)
-        # observation geometry: rel[:, i, e] = p_e - p_i for every predator i and entity e
-        self._rel = np.zeros((2, N, E, B), dtype=np.float64)
-        self._rel_dist = np.zeros((N, E, B), dtype=np.float64)
-        self._rel_tmp = np.zeros((N, E, B), dtype=np.float64)
-        self._visible = np.zeros((N, E, B), dtype=bool)
+        # observation geometry, per chunk of copies: rel[:, i, e] = p_e - p_i for predator i, entity e
+        self._obs_chunk = c = balanced_chunk(B, OBS_CHUNK_ELEMENTS // (N * E))
+        self._rel = np.zeros((2, N, E, c), dtype=np.float64)
+        self._rel_dist = np.zeros((N, E, c), dtype=np.float64)
+        self._rel_tmp = np.zeros((N, E, c), dtype=np.float64)
+        self._visible = np.zeros((N, E, c), dtype=bool)
         # "other agents" slot t of predator i is agent t (t < i) or agent t + 1 (t >= i)
         self._before_self = (np.arange(A - 1)[None, :] < np.arange(N)[:, None])[:, :, None]
-        self._obs_t = np.zeros((N, obs_dim, B), dtype=np.float32)  # feature-major observations
+        self._obs_t = np.zeros((N, obs_dim, c), dtype=np.float32)  # feature-major observations
         if self.discrete:
             self._avail[:] = True
 
@@ -272,9 +277,7 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
             if value.shape == (n, 2):
                 value = np.broadcast_to(value, (len(copies), n, 2))
             if value.shape != (len(copies), n, 2):
-                raise ValueError(
-                    f"continuous_pp: layout[{key!r}] must have shape ({n}, 2) or ({len(copies)}, {n}, 2), got {value.shape}"
-                )
+                raise ValueError(f"continuous_pp: layout[{key!r}] must have shape ({n}, 2) or ({len(copies)}, {n}, 2), got {value.shape}")
             if not np.all(np.isfinite(value)):
                 raise ValueError(f"continuous_pp: layout[{key!r}] must be finite")
             target[:, start : start + n, copies] = value.transpose(2, 1, 0)
@@ -315,10 +318,18 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
     def _write_observations(self, copies: np.ndarray | None) -> None:
         # All copies are written whatever ``copies`` says: the copies of this env always end
         # together (fixed episode length), so a partial write would save nothing.
+        B = self.num_envs
+        for b0 in range(0, B, self._obs_chunk):
+            b1 = min(B, b0 + self._obs_chunk)
+            self._observe_chunk(b0, b1)
+        np.copyto(self._state, self._obs.reshape(B, -1))
+
+    def _observe_chunk(self, b0: int, b1: int) -> None:
+        """Observations of copies ``b0:b1``, built feature-major then transposed into ``_obs``."""
         N, M, L = self.n_predators, self.n_prey, self.n_landmarks
-        A = N + M
-        pos, vel = self.world.pos, self.world.vel
-        rel, dist, tmp, visible = self._rel, self._rel_dist, self._rel_tmp, self._visible
+        A, c = N + M, b1 - b0
+        pos, vel = self.world.pos[:, :, b0:b1], self.world.vel[:, :, b0:b1]
+        rel, dist, tmp, visible = self._rel[..., :c], self._rel_dist[..., :c], self._rel_tmp[..., :c], self._visible[..., :c]
         np.subtract(pos[:, None, :, :], pos[:, :N, None, :], out=rel)  # p_e - p_i
         np.multiply(rel[0], rel[0], out=dist)
         np.multiply(rel[1], rel[1], out=tmp)
@@ -326,7 +337,7 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
         np.sqrt(dist, out=dist)
         np.less_equal(dist, self.agent_view_radius, out=visible)
         np.multiply(rel, visible, out=rel)
-        obs = self._obs_t  # [N, O, B]
+        obs = self._obs_t[..., :c]  # [N, O, c]
         obs[:, 0:2] = vel[:, :N].transpose(1, 0, 2)
         obs[:, 2:4] = pos[:, :N].transpose(1, 0, 2)
         o = 4 + 2 * L
@@ -334,12 +345,11 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
         obs[:, 5:o:2] = rel[1, :, A:]
         p = o + 2 * (A - 1)
         for axis in (0, 1):
-            block = obs[:, o + axis : p : 2]  # [N, A - 1, B]
+            block = obs[:, o + axis : p : 2]  # [N, A - 1, c]
             np.copyto(block, rel[axis, :, 1:A])
             np.copyto(block, rel[axis, :, : A - 1], where=self._before_self)
             np.multiply(vel[axis, None, N:A], visible[:, N:A], out=obs[:, p + axis :: 2])
-        _transpose_into(self._obs.reshape(self.num_envs, -1), obs.reshape(-1, self.num_envs))
-        np.copyto(self._state, self._obs.reshape(self.num_envs, -1))
+        _transpose_into(self._obs[b0:b1].reshape(c, -1), obs.reshape(-1, c))
 
     def _fallback_actions(self) -> np.ndarray:
         return np.zeros((self.num_envs, self.n_agents), dtype=np.int64)

@@ -5,6 +5,7 @@ copy), so that every numpy operation runs along the long copy axis. The contact 
 ``(a, b)``, ``a < b``, are grouped by the shift ``s = b - a``: the differences of all pairs of one
 shift are the contiguous slice difference ``pos[:, :k] - pos[:, s:s + k]``, so neither a gather nor
 a scatter is needed (one subtraction per shift, two in-place additions per shift for the forces).
+The contact step runs over cache-sized chunks of copies.
 
 Entity order everywhere: predators ``0..N-1``, prey ``0..M-1``, landmarks ``0..L-1``.
 """
@@ -52,19 +53,28 @@ def softplus_penetration(gap: np.ndarray) -> np.ndarray:
     return CONTACT_MARGIN * (np.maximum(z, 0.0) + term)
 
 
+def balanced_chunk(total: int, largest: int) -> int:
+    """Chunk length for splitting ``total`` items into equal chunks of at most ``largest`` (>= 1)."""
+    largest = max(1, min(total, largest))
+    n_chunks = -(-total // largest)
+    return -(-total // n_chunks)
+
+
 class ParticleWorld:
     """Positions, velocities and the contact / integration step of B copies of one world.
 
     Args:
         num_envs: number of copies B.
         n_predators, n_prey, n_landmarks: entity counts N, M, L.
+        chunk_elements: (pair, copy) elements per work array: the contact step runs over chunks
+            of copies that keep its temporaries in cache.
 
     Attributes:
         pos: ``[2, E, B]`` float64 positions (x plane, y plane; entity-major).
         vel: ``[2, E, B]`` float64 velocities; the landmark rows stay zero.
     """
 
-    def __init__(self, num_envs: int, n_predators: int, n_prey: int, n_landmarks: int) -> None:
+    def __init__(self, num_envs: int, n_predators: int, n_prey: int, n_landmarks: int, chunk_elements: int = 1 << 16) -> None:
         B, N, M, L = num_envs, n_predators, n_prey, n_landmarks
         self.num_envs, self.n_predators, self.n_prey, self.n_landmarks = B, N, M, L
         A = N + M  # movable entities
@@ -92,12 +102,13 @@ class ParticleWorld:
         self.pairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         P = self.n_pairs = offset
         self._min_dist = (self.sizes[self.pairs[:, 0]] + self.sizes[self.pairs[:, 1]])[:, None]
-        # work buffers (no per-step allocation)
-        self._delta = np.zeros((2, P, B), dtype=np.float64)
-        self._dist = np.zeros((P, B), dtype=np.float64)
-        self._z = np.zeros((P, B), dtype=np.float64)
-        self._tmp = np.zeros((P, B), dtype=np.float64)
-        self._keep = np.zeros((P, B), dtype=bool)
+        # work buffers of one chunk of copies (no per-step allocation)
+        self.chunk = c = balanced_chunk(B, chunk_elements // max(1, P))
+        self._delta = np.zeros((2, P, c), dtype=np.float64)
+        self._dist = np.zeros((P, c), dtype=np.float64)
+        self._z = np.zeros((P, c), dtype=np.float64)
+        self._tmp = np.zeros((P, c), dtype=np.float64)
+        self._keep = np.zeros((P, c), dtype=bool)
         self._contact = np.zeros((2, A, B), dtype=np.float64)
         self._speed = np.zeros((A, B), dtype=np.float64)
         self._speed_tmp = np.zeros((A, B), dtype=np.float64)
@@ -114,7 +125,14 @@ class ParticleWorld:
         out.fill(0.0)
         if self.n_pairs == 0:
             return out
-        pos, delta, dist, z, tmp, keep = self.pos, self._delta, self._dist, self._z, self._tmp, self._keep
+        for b0 in range(0, self.num_envs, self.chunk):
+            b1 = min(self.num_envs, b0 + self.chunk)
+            self._contact_chunk(self.pos[:, :, b0:b1], out[:, :, b0:b1], b1 - b0)
+        return out
+
+    def _contact_chunk(self, pos: np.ndarray, out: np.ndarray, c: int) -> None:
+        """Contact forces of ``c`` copies: ``pos`` ``[2, E, c]`` in, added into ``out`` ``[2, A, c]``."""
+        delta, dist, z, tmp, keep = self._delta[:, :, :c], self._dist[:, :c], self._z[:, :c], self._tmp[:, :c], self._keep[:, :c]
         for s, k, _kb, off in self._groups:
             np.subtract(pos[:, :k], pos[:, s : s + k], out=delta[:, off : off + k])
         np.multiply(delta[0], delta[0], out=dist)
@@ -147,7 +165,6 @@ class ParticleWorld:
             np.add(out[:, :k], delta[:, off : off + k], out=out[:, :k])
             if kb:
                 np.subtract(out[:, s : s + kb], delta[:, off : off + kb], out=out[:, s : s + kb])
-        return out
 
     # ------------------------------------------------------------------------- integration
     def integrate(self, force: np.ndarray) -> None:
