@@ -1,4 +1,4 @@
-"""depp-marl baselines: SB3-compatible cooperative MARL algorithms (IQL, VDN, QMIX, Qatten, QPLEX, OW-/CW-QMIX).
+"""depp-marl baselines: SB3-compatible cooperative MARL algorithms (IQL, VDN, QMIX, Qatten, QPLEX, OW-/CW-QMIX, RIIT, VMIX, LICA, DOP).
 
     from baselines import QMIX
     model = QMIX.from_preset("qmix", env="depp/Battle-3m-v0", seed=0)
@@ -7,6 +7,6 @@
 The ``depp`` command line (``baselines.cli``) trains, evaluates and reproduces the paper's matrix games.
 """
 
-from baselines.algos import ALGOS, CWQMIX, IQL, OWQMIX, QMIX, QPLEX, VDN, WQMIX, Qatten, make_algo
+from baselines.algos import ALGOS, CWQMIX, DOP, IQL, LICA, OWQMIX, QMIX, QPLEX, RIIT, VDN, VMIX, WQMIX, Qatten, make_algo
 
-__all__ = ["ALGOS", "CWQMIX", "IQL", "OWQMIX", "QMIX", "QPLEX", "VDN", "WQMIX", "Qatten", "make_algo"]
+__all__ = ["ALGOS", "CWQMIX", "DOP", "IQL", "LICA", "OWQMIX", "QMIX", "QPLEX", "RIIT", "VDN", "VMIX", "WQMIX", "Qatten", "make_algo"]

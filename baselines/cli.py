@@ -7,7 +7,7 @@ depp train ALGO --env ID [--preset NAME] [--set key=value ...] [--seed N] [--out
 depp eval CHECKPOINT --env ID [--episodes N] [--render]
                                         greedy evaluation of a saved model
 depp reproduce matrix-games [--out DIR] [--seeds 5] [--steps N] [--workers 2] [--algos LIST|all]
-                                        value-based algorithms on the non-monotonic matrix games (Hu et al.)
+                                        value-based and policy-based algorithms on the non-monotonic matrix games (Hu et al.)
 """
 
 from __future__ import annotations
@@ -27,7 +27,17 @@ def _space_text(space) -> str:
     return str(space)
 
 
-_EXAMPLE_KWARGS = {"matrix_games/Custom-v0": {"payoff": [[1.0, 0.0], [0.0, 1.0]]}}
+_EXAMPLE_KWARGS = {
+    "matrix_games/Custom-v0": {"payoff": [[1.0, 0.0], [0.0, 1.0]]},
+    # a user-defined battle map (docs/battle.md); the listing shows the ids' sizes with this example
+    "depp/Battle-custom-v0": {
+        "map": {
+            "allies": [{"point": [9, 16], "units": {"marine": 3}}],
+            "enemies": [{"point": [23, 16], "units": {"marine": 3}}],
+            "limit": 60,
+        }
+    },
+}
 
 
 def env_rows() -> list[dict[str, str]]:
@@ -50,7 +60,7 @@ def env_rows() -> list[dict[str, str]]:
                 "state": _space_text(env.state_space),
                 "actions": _space_text(env.action_space),
                 "episode_limit": str(env.episode_limit),
-                "description": spec.description + (" (shown with an example payoff)" if example else ""),
+                "description": spec.description + (f" (shown with an example {next(iter(example))})" if example else ""),
             }
         )
         env.close()
@@ -108,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("reproduce", help="reproduce a result of the paper")
     rep_sub = rep.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
-    mg = rep_sub.add_parser("matrix-games", help="value-based algorithms on the non-monotonic matrix game and its shaped version")
+    mg = rep_sub.add_parser("matrix-games", help="the algorithms on the non-monotonic matrix game and its shaped version")
     mg.add_argument("--out", default="results/matrix_games", help="folder for matrix_games.md / .json")
     mg.add_argument("--seeds", type=int, default=5)
     mg.add_argument("--steps", type=int, default=None, help="env steps per run (default 10,000)")
@@ -116,8 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     mg.add_argument(
         "--algos",
         default="default",
-        help="comma-separated algorithms among qmix, vdn, iql, qatten, qplex, ow_qmix, cw_qmix; 'all' for every one; "
-        "'default' (qmix,vdn,iql,ow_qmix) keeps the run under 3 minutes on 2 cores",
+        help="comma-separated algorithms among qmix, vdn, iql, qatten, qplex, ow_qmix, cw_qmix, riit, vmix, lica, dop; "
+        "'all' for every one; 'default' (qmix,vdn,iql,ow_qmix) keeps the run under 3 minutes on 2 cores",
     )
     return parser
 

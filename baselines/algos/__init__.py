@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from typing import Any
 
+from baselines.algos.dop import DOP
 from baselines.algos.iql import IQL
+from baselines.algos.lica import LICA
 from baselines.algos.qatten import Qatten
 from baselines.algos.qmix import QMIX
 from baselines.algos.qplex import QPLEX
+from baselines.algos.riit import RIIT
 from baselines.algos.vdn import VDN
+from baselines.algos.vmix import VMIX
 from baselines.algos.wqmix import CWQMIX, OWQMIX, WQMIX
 
-#: algorithm name -> class (later issues add vmix, lica, dop, riit)
+#: algorithm name -> class
 ALGOS: dict[str, type] = {
     "iql": IQL,
     "vdn": VDN,
@@ -20,10 +24,17 @@ ALGOS: dict[str, type] = {
     "qplex": QPLEX,
     "ow_qmix": OWQMIX,
     "cw_qmix": CWQMIX,
+    "riit": RIIT,
+    "vmix": VMIX,
+    "lica": LICA,
+    "dop": DOP,
 }
 
 #: the value-based algorithms (``depp reproduce matrix-games`` covers all of them)
 VALUE_BASED: tuple[str, ...] = ("qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix")
+
+#: the policy-based (actor-critic) algorithms
+POLICY_BASED: tuple[str, ...] = ("riit", "vmix", "lica", "dop")
 
 
 def algo_class(name: str) -> type:
@@ -44,4 +55,22 @@ def make_algo(preset_or_algo: str, env: Any = None, **overrides: Any) -> Any:
     return algo_class(preset_or_algo)(env=env, **overrides)
 
 
-__all__ = ["ALGOS", "CWQMIX", "IQL", "OWQMIX", "QMIX", "QPLEX", "VALUE_BASED", "VDN", "WQMIX", "Qatten", "algo_class", "make_algo"]
+__all__ = [
+    "ALGOS",
+    "CWQMIX",
+    "DOP",
+    "IQL",
+    "LICA",
+    "OWQMIX",
+    "POLICY_BASED",
+    "QMIX",
+    "QPLEX",
+    "RIIT",
+    "VALUE_BASED",
+    "VDN",
+    "VMIX",
+    "WQMIX",
+    "Qatten",
+    "algo_class",
+    "make_algo",
+]

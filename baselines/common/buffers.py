@@ -279,3 +279,16 @@ class MultiAgentEpisodeBuffer:
             lengths=lengths_t.to(dev),
             truncated=torch.from_numpy(self.truncated[idx].copy()).to(dev),
         )
+
+
+class OnPolicyEpisodeBuffer(MultiAgentEpisodeBuffer):
+    """The on-policy buffer of the actor-critics: a small ring whose training batch is the latest episodes.
+
+    Same storage as :class:`MultiAgentEpisodeBuffer` (RIIT and DOP keep one of each: a large
+    off-policy ring and this one). :meth:`latest` takes the ``k`` newest episodes with wrap-around
+    (never the reference's fall-back to uniform sampling, algorithms.md §11.8).
+    """
+
+    def latest(self, k: int) -> EpisodeBatch:
+        """The ``k`` most recently inserted episodes, oldest first."""
+        return self.sample_latest(k)

@@ -53,3 +53,67 @@ def epsilon_greedy(values: torch.Tensor, avail: torch.Tensor, epsilon: float, ge
     random_action = scores.masked_fill(~avail, -1.0).argmax(dim=-1)
     explore = torch.rand(greedy.shape, generator=generator, device=values.device) < epsilon
     return torch.where(explore, random_action, greedy)
+
+
+# ------------------------------------------------------------------------------ stochastic policies (LICA, RIIT, VMIX, DOP)
+#: logit of unavailable actions before a softmax (``mask_before_softmax``, algorithms.md §2.3)
+MASKED_LOGIT = -1e5
+
+
+def masked_softmax(logits: torch.Tensor, avail: torch.Tensor) -> torch.Tensor:
+    """``softmax`` over the last axis with unavailable logits set to −1e5, unavailable probabilities then exactly 0."""
+    probs = torch.softmax(logits.masked_fill(~avail, MASKED_LOGIT), dim=-1)
+    return probs.masked_fill(~avail, 0.0)
+
+
+def epsilon_mixed_probs(probs: torch.Tensor, avail: torch.Tensor, epsilon: float) -> torch.Tensor:
+    """``(1 - ε) π̃ + ε Uniform(avail)``, with ``π̃`` = ``probs`` zeroed on unavailable actions and renormalised."""
+    avail_f = avail.to(probs.dtype)
+    masked = probs * avail_f
+    masked = masked / masked.sum(-1, keepdim=True).clamp(min=1e-12)
+    uniform = avail_f / avail_f.sum(-1, keepdim=True).clamp(min=1.0)
+    return (1.0 - epsilon) * masked + epsilon * uniform
+
+
+def gumbel_max_sample(logits: torch.Tensor, avail: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
+    """One draw per row from ``masked_softmax(logits, avail)`` by the Gumbel-max trick (unavailable never drawn)."""
+    u = torch.rand(logits.shape, generator=generator, device=logits.device).clamp_(1e-20, 1.0 - 1e-7)
+    gumbel = -torch.log(-torch.log(u))
+    return (logits + gumbel).masked_fill(~avail, MASKED_VALUE).argmax(dim=-1)
+
+
+def gumbel_softmax(
+    logits: torch.Tensor, avail: torch.Tensor | None = None, tau: float = 1.0, hard: bool = False, generator: torch.Generator | None = None
+) -> torch.Tensor:
+    """Differentiable relaxed one-hot sample ``softmax((logits + g) / τ)``, g ~ Gumbel(0, 1).
+
+    With ``hard=True`` the forward value is the one-hot of the argmax and the gradient that of the
+    relaxed sample (straight-through). Unavailable actions get probability 0.
+    """
+    if tau <= 0:
+        raise ValueError(f"tau must be > 0, got {tau}")
+    u = torch.rand(logits.shape, generator=generator, device=logits.device).clamp_(1e-20, 1.0 - 1e-7)
+    z = (logits - torch.log(-torch.log(u))) / tau
+    if avail is not None:
+        z = z.masked_fill(~avail, MASKED_LOGIT)
+    soft = torch.softmax(z, dim=-1)
+    if avail is not None:
+        soft = soft.masked_fill(~avail, 0.0)
+    if not hard:
+        return soft
+    onehot = torch.zeros_like(soft).scatter_(-1, soft.argmax(-1, keepdim=True), 1.0)
+    return onehot + soft - soft.detach()
+
+
+def categorical_entropy(probs: torch.Tensor) -> torch.Tensor:
+    """``H(π) = -Σ_a π(a) log π(a)`` over the last axis (zero-probability actions contribute 0, never NaN)."""
+    logp = torch.log(probs.clamp(min=1e-12))
+    return -(torch.where(probs > 0, probs * logp, torch.zeros_like(probs))).sum(-1)
+
+
+def adaptive_entropy_loss(entropy: torch.Tensor, coef: float) -> torch.Tensor:
+    """Adaptive entropy (algorithms.md §5.11): ``L_ent = -c · H / sg(H)``, gradient ``-c ∇H / H = -c ∇ log H``.
+
+    ``entropy`` is the scalar (masked mean) entropy ``H``; its value is ``-c``.
+    """
+    return -coef * entropy / entropy.detach().clamp(min=1e-12)

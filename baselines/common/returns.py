@@ -76,3 +76,88 @@ def one_step_targets(
 ) -> torch.Tensor:
     """``y_t = m_t (r_t + γ (1 - d_t) Q̄_{t+1})``, the λ = 0 case (IQL)."""
     return td_lambda_targets(rewards, terminated, mask, target_values, gamma, 0.0)
+
+
+def gae_advantages(
+    rewards: torch.Tensor,
+    terminated: torch.Tensor,
+    mask: torch.Tensor,
+    values: torch.Tensor,
+    gamma: float,
+    gae_lambda: float,
+) -> torch.Tensor:
+    """Generalised advantage estimates per episode (bootstraps at truncation).
+
+    ``δ_t = r_t + γ (1 - d_t) V_{t+1} - V_t`` and ``A_t = δ_t + γ λ A_{t+1}`` for ``t < L``, with
+    ``A_L = 0``; ``A_t = 0`` for ``t >= L``. ``A_t + V_t`` equals the TD(λ) return of
+    :func:`td_lambda_targets` with ``Q̄ = V``.
+
+    Args:
+        rewards, terminated, mask: ``[B, T]`` as in :func:`td_lambda_targets`.
+        values: ``[B, T + 1]`` state values ``V_t`` (``V_L`` is the bootstrap of a truncated episode).
+        gamma: discount γ.
+        gae_lambda: λ in [0, 1].
+
+    Returns:
+        ``[B, T]`` advantages.
+    """
+    if not 0.0 <= gae_lambda <= 1.0:
+        raise ValueError(f"gae_lambda must be in [0, 1], got {gae_lambda}")
+    B, T = rewards.shape
+    if values.shape != (B, T + 1):
+        raise ValueError(f"values must have shape [B={B}, T+1={T + 1}], got {tuple(values.shape)}")
+    r, d, m = (x.to(values.dtype) for x in (rewards, terminated, mask))
+    deltas = m * (r + gamma * (1.0 - d) * values[:, 1:] - values[:, :-1])  # [B, T]
+    advantages = torch.zeros_like(deltas)
+    a_next = torch.zeros_like(values[:, 0])
+    for t in range(T - 1, -1, -1):
+        # past the last transition (m_{t+1} = 0) A_{t+1} = 0, so no mask beyond m_t is needed
+        a_next = deltas[:, t] + gamma * gae_lambda * m[:, t] * a_next
+        advantages[:, t] = a_next
+    return advantages
+
+
+def tree_backup_targets(
+    rewards: torch.Tensor,
+    terminated: torch.Tensor,
+    mask: torch.Tensor,
+    q_taken: torch.Tensor,
+    expected_q: torch.Tensor,
+    traces: torch.Tensor,
+    gamma: float,
+    tb_lambda: float,
+    n_steps: int,
+) -> torch.Tensor:
+    """DOP's N-step tree-backup targets (algorithms.md §5.9).
+
+    ``δ_t = m_t (r_t + γ (1 - d_t) E_{t+1} - Q̄_t)`` and
+    ``y_t = Q̄_t + Σ_{j=0}^{N-1} (γ λ_tb)^j (Π_{l=1}^{j} c_{t+l}) δ_{t+j}``, terms past the batch or the
+    episode being 0 (their ``δ`` is masked); ``y_t = 0`` where ``m_t = 0``.
+
+    Args:
+        rewards, terminated, mask: ``[B, T]`` as in :func:`td_lambda_targets`.
+        q_taken: ``[B, T + 1]`` target joint values at the taken actions ``Q̄_tot(s_t, u_t)``.
+        expected_q: ``[B, T + 1]`` expected target values ``E_t = Mix̄(s_t, [Σ_a π̃_i(a) Q̄_i(a)]_i)``
+            (``E_L`` bootstraps a truncated episode; after a terminal ``(1 - d)`` removes it).
+        traces: ``[B, T + 1]`` ``c_t = Π_i π̃_i(u_t^i)`` under the current policy.
+        gamma: discount γ; tb_lambda: λ_tb; n_steps: N (``step``, ≥ 1).
+
+    Returns:
+        ``[B, T]`` targets.
+    """
+    if n_steps < 1:
+        raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    B, T = rewards.shape
+    for name, x in (("q_taken", q_taken), ("expected_q", expected_q), ("traces", traces)):
+        if x.shape != (B, T + 1):
+            raise ValueError(f"{name} must have shape [B={B}, T+1={T + 1}], got {tuple(x.shape)}")
+    r, d, m = (x.to(q_taken.dtype) for x in (rewards, terminated, mask))
+    deltas = m * (r + gamma * (1.0 - d) * expected_q[:, 1:] - q_taken[:, :-1])  # [B, T]
+    targets = q_taken[:, :-1].clone()
+    for t in range(T):
+        weight = torch.ones_like(targets[:, 0])
+        for j in range(min(n_steps, T - t)):
+            if j > 0:
+                weight = weight * gamma * tb_lambda * traces[:, t + j]
+            targets[:, t] = targets[:, t] + weight * deltas[:, t + j]
+    return m * targets

@@ -1,7 +1,7 @@
 """The matrix-game reproduction of Hu et al. (algorithms.md §9.4, §10): ``depp reproduce matrix-games``.
 
-Trains value-based algorithms (by default QMIX, VDN, IQL and OW-QMIX; all seven with
-``algos="all"``: QMIX, VDN, IQL, Qatten, QPLEX, OW-QMIX, CW-QMIX) on the non-monotonic game and on its shaped version over
+Trains the algorithms (by default QMIX, VDN, IQL and OW-QMIX; every one with ``algos="all"``:
+QMIX, VDN, IQL, Qatten, QPLEX, OW-QMIX, CW-QMIX, RIIT, VMIX, LICA and DOP) on the non-monotonic game and on its shaped version over
 several seeds, and reports the learned ``Q_tot`` table at ``t = 0``, the greedy joint action and
 whether it is optimal, next to the paper's tables.
 """
@@ -49,7 +49,8 @@ def q_tot_table(model: Any) -> np.ndarray:
 
     Mixing algorithms give ``Q_tot(s_0, (a_0, a_1))`` through their own mixer (with Qatten's key
     features and QPLEX's joint-action attention; for WQMIX the monotonic QMIX ``Q_tot`` that acts);
-    IQL (no mixer) gives ``(Q_0(a_0) + Q_1(a_1)) / 2``.
+    IQL (no mixer) gives ``(Q_0(a_0) + Q_1(a_1)) / 2``; actor-critics (RIIT) give their centralised
+    critic on the one-hot joint action.
     """
     policy = model.policy
     N, A = model.n_agents, model.n_actions
@@ -57,6 +58,20 @@ def q_tot_table(model: Any) -> np.ndarray:
         raise ValueError(f"q_tot_table needs a 2-agent game, got {N} agents")
     obs, state = _t0_inputs(model)
     policy.set_training_mode(False)
+    if hasattr(policy, "mix_values"):  # VMIX mixes state values: report its joint policy π_0(a_0) π_1(a_1) instead
+        with torch.no_grad():
+            obs_t = torch.as_tensor(obs, device=state.device)[:, None]  # [1, 1, N, O]
+            logits = policy.unroll_logits(obs_t, torch.zeros(1, 1, N, dtype=torch.int64, device=state.device))[0, 0]  # [N, A]
+            probs = torch.softmax(logits, dim=-1)
+            table = probs[0][:, None] * probs[1][None, :]
+        return table.cpu().numpy().astype(np.float64)
+    if hasattr(policy, "critic"):  # actor-critics: the centralised critic on the one-hot joint actions
+        grid = _joint_grid(A, state.device)
+        with torch.no_grad():
+            obs_t = torch.as_tensor(obs, device=state.device).expand(A * A, -1, -1)
+            onehot = torch.nn.functional.one_hot(grid, A).float()  # [A*A, N, A]
+            table = policy.critic_value(obs_t, state.expand(A * A, -1), onehot)
+        return table.view(A, A).cpu().numpy().astype(np.float64)
     qs, _ = policy.q_values(obs, np.full((1, N), -1), policy.init_hidden(N))  # [1, N, A]
     grid = _joint_grid(A, qs.device)  # [A*A, 2] joint actions
     with torch.no_grad():
@@ -127,8 +142,12 @@ def _train_star(args: tuple) -> RunResult:
     return train_one(algo, game, seed, steps)
 
 
-#: every value-based algorithm, in report order (``depp reproduce matrix-games --algos all``)
-ALL_ALGOS: tuple[str, ...] = ("qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix")
+#: every value-based algorithm, in report order
+VALUE_BASED_ALGOS: tuple[str, ...] = ("qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix")
+#: the policy-based algorithms with a matrix preset
+POLICY_BASED_ALGOS: tuple[str, ...] = ("riit", "vmix", "lica", "dop")
+#: every algorithm, in report order (``depp reproduce matrix-games --algos all``)
+ALL_ALGOS: tuple[str, ...] = VALUE_BASED_ALGOS + POLICY_BASED_ALGOS
 #: the default selection: the paper's contrast (QMIX, VDN, IQL vs OW-QMIX) in under 3 minutes on 2 cores
 DEFAULT_ALGOS: tuple[str, ...] = ("qmix", "vdn", "iql", "ow_qmix")
 
@@ -150,7 +169,19 @@ def resolve_algos(spec: str | tuple[str, ...] | list[str]) -> tuple[str, ...]:
 
 
 #: display names in the report
-DISPLAY = {"qmix": "QMIX", "vdn": "VDN", "iql": "IQL", "qatten": "Qatten", "qplex": "QPLEX", "ow_qmix": "OW-QMIX", "cw_qmix": "CW-QMIX"}
+DISPLAY = {
+    "qmix": "QMIX",
+    "vdn": "VDN",
+    "iql": "IQL",
+    "qatten": "Qatten",
+    "qplex": "QPLEX",
+    "ow_qmix": "OW-QMIX",
+    "cw_qmix": "CW-QMIX",
+    "riit": "RIIT",
+    "vmix": "VMIX",
+    "lica": "LICA",
+    "dop": "DOP",
+}
 
 
 def display_name(algo: str) -> str:
@@ -195,7 +226,9 @@ def report_markdown(results: list[RunResult], steps: int, seconds: float) -> str
         f"Each algorithm trains with its `<algo>_matrix` preset (32 episodes per iteration, batch and TD(λ) as the preset, "
         f"ε from 1.0 annealed over 100k steps) for {steps:,} env steps per seed; wall time {seconds:.0f} s. "
         "Tables are the learned joint value at t = 0 (median over seeds; IQL: the mean of the two agents' utilities; "
-        "OW-/CW-QMIX: the monotonic QMIX Q_tot that acts, with the central Q̂* below it), "
+        "OW-/CW-QMIX: the monotonic QMIX Q_tot that acts, with the central Q̂* below it; "
+        "RIIT, LICA, DOP: their critic on the one-hot joint action; VMIX, which mixes state values only: its joint policy "
+        "π_0(a_0)·π_1(a_1); both explore by their policies, not by ε-greedy), "
         "the greedy joint action is each agent's argmax; bold marks the most frequent greedy joint action.",
         "",
         "## Summary",

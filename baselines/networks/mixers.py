@@ -146,6 +146,15 @@ class QMixer(nn.Module):
         v = self.V(s).view(-1, 1, 1)  # [M, 1, 1]
         return (torch.bmm(hidden, w_final) + v).view(lead)
 
+    def credit_weights(self, states: torch.Tensor) -> torch.Tensor:
+        """DOP's credits ``k_i(s) = Σ_e |W1|_{i,e} |W_final|_e / Σ_j Σ_e |W1|_{j,e} |W_final|_e`` (always ``|·|``), ``[..., n]``."""
+        lead = states.shape[:-1]
+        s = states.reshape(-1, self.state_dim)
+        w1 = self.hyper_w_1(s).abs().view(-1, self.n_agents, self.embed_dim)  # [M, n, E]
+        w_final = self.hyper_w_final(s).abs().view(-1, self.embed_dim, 1)  # [M, E, 1]
+        k = torch.bmm(w1, w_final).squeeze(-1)  # [M, n]
+        return (k / k.sum(-1, keepdim=True).clamp(min=1e-12)).view(*lead, self.n_agents)
+
 
 class QattenMixer(nn.Module):
     """Qatten: multi-head attention over the agents' utilities (algorithms.md §4.4).

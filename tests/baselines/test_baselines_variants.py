@@ -277,4 +277,4 @@ def test_reproduce_covers_the_variants(tmp_path, capsys):
     from baselines.experiments.matrix_games import ALL_ALGOS, DEFAULT_ALGOS, resolve_algos
 
     assert resolve_algos("all") == ALL_ALGOS and resolve_algos("default") == DEFAULT_ALGOS
-    assert set(ALL_ALGOS) == {"qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix"}
+    assert set(ALL_ALGOS) == {"qmix", "vdn", "iql", "qatten", "qplex", "ow_qmix", "cw_qmix", "riit", "vmix", "lica", "dop"}

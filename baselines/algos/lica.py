@@ -1,0 +1,97 @@
+"""LICA (Zhou et al. 2020) with the settings of Hu et al. (algorithms.md §4.7, §5.8, §5.11).
+
+Hyperparameters (paper defaults = preset ``lica``): Adam, actor lr 2.5e-3, critic lr 5e-4; uniform
+batches of 32 from a 128-episode buffer, one training call per iteration of 8 episodes; critic
+TD(λ = 0.6), SARSA-style on the target critic at the stored actions, loss without ½; critic target
+hard-copied every 200 **critic updates**; adaptive entropy ``entropy_coef`` 0.06; critic
+``lica_mixing_embed_dim`` 64, ``hypernet_embed_dim`` 64 (non-monotonic); GRU 64; clip 10; γ 0.99.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
+from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
+
+
+class LICA(MultiAgentActorCriticAlgorithm):
+    """Policy-mixing critic ``Q(s, π_1..π_n)``; actors are trained end-to-end through it, plus adaptive entropy.
+
+    Args:
+        critic_lr: 5e-4; learning_rate (``lr``): actor, 2.5e-3.
+        target_update_interval: **critic updates** between hard target copies (200).
+        entropy_coef: c of ``-c·H/sg(H)`` (0.06; 0.03 for 3s5z_vs_3s6z).
+        lica_mixing_embed_dim / hypernet_embed_dim: E_L / Hl (64 / 64).
+        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    """
+
+    algo_name = "lica"
+    critic = "lica"
+    action_selector = "categorical"
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 2.5e-3,
+        *,
+        critic_lr: float = 5e-4,
+        buffer_size: int = 128,
+        batch_size: int = 32,
+        td_lambda: float = 0.6,
+        entropy_coef: float = 0.06,
+        lica_mixing_embed_dim: int = 64,
+        hypernet_embed_dim: int = 64,
+        **kwargs: Any,
+    ) -> None:
+        kwargs.setdefault("critic_kwargs", dict(lica_mixing_embed_dim=lica_mixing_embed_dim, hypernet_embed_dim=hypernet_embed_dim))
+        self._critic_updates_since_copy = 0
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            critic_lr=critic_lr,
+            buffer_size=buffer_size,
+            batch_size=batch_size,
+            td_lambda=td_lambda,
+            entropy_coef=entropy_coef,
+            **kwargs,
+        )
+
+    def _maybe_update_target(self) -> None:
+        """Hard copy every ``target_update_interval`` critic updates (not episodes)."""
+        if self._critic_updates_since_copy >= self.target_update_interval:
+            self.policy.update_target()
+            self._critic_updates_since_copy = 0
+
+    def train(self) -> None:
+        """Critic step, then actor step, on one uniform batch."""
+        policy = self.policy
+        batch = self.replay_buffer.sample(self.batch_size)  # B = 32 of 128, T + 1 indices
+        mask = batch.mask  # [B, T]
+        n = mask.sum()
+        # critic: Σ m (Q(s_t, onehot(u_t)) - G_t)² / Σ m (no ½), G = TD(λ) on the target critic at the stored u
+        onehot = self.onehot_actions(batch)  # [B, T+1, N, A]
+        q_taken = policy.critic_value(None, batch.state[:, :-1], onehot[:, :-1])  # [B, T]
+        targets = self.critic_targets(batch, self.td_lambda)  # [B, T]
+        td_error = (q_taken - targets) * mask
+        critic_loss = (td_error**2).sum() / n
+        critic_grad = self._gradient_step(critic_loss, policy.critic_optimizer, policy.critic_parameters())
+        self._critic_updates_since_copy += 1
+        # actor: -J - c·H/sg(H), J = Σ m Q(s_t, [π_t^i]_i) / Σ m; only the actor is stepped
+        probs = policy.action_probs(batch.obs, batch.actions, batch.avail)[:, :-1]  # [B, T, N, A]
+        objective = (policy.critic_value(None, batch.state[:, :-1], probs) * mask).sum() / n
+        entropy = (categorical_entropy(probs).mean(-1) * mask).sum() / n
+        actor_loss = -objective + adaptive_entropy_loss(entropy, self.entropy_coef)
+        actor_grad = self._gradient_step(actor_loss, policy.optimizer, policy.actor_parameters())
+        policy.critic_optimizer.zero_grad(set_to_none=True)
+        self.logger.record("train/loss", float(critic_loss.detach()))
+        self.logger.record("train/critic_loss", float(critic_loss.detach()))
+        self.logger.record("train/td_error_abs", float(td_error.detach().abs().sum() / n))
+        self.logger.record("train/actor_loss", float(actor_loss.detach()))
+        self.logger.record("train/pi_q_mean", float(objective.detach()))
+        self.logger.record("train/entropy", float(entropy.detach()))
+        self.logger.record("train/critic_grad_norm", critic_grad)
+        self.logger.record("train/actor_grad_norm", actor_grad)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -1,0 +1,161 @@
+"""RIIT (Hu et al. 2021), the paper's own actor-critic (algorithms.md §4.8, §5.10, §5.11).
+
+Hyperparameters (paper defaults = preset ``riit``): Adam for actor and critic, lr 1e-3 each,
+Adam eps 1e-7; 8 episodes per iteration go into **both** buffers: the on-policy ring of 128
+(``buffer_size``; the latest 32 = ``batch_size`` train) and the off-policy ring of 5000
+(``off_buffer_size``; uniform 64 = ``off_batch_size``); critic = per-agent MLP 128 on
+``[o^i, id, p^i]`` mixed by the QMixer (1 hypernet layer, E 32, ``abs``; ``monotonic=False`` is the
+ablation); on-policy TD(λ = 0.6), off-policy λ = 0; adaptive entropy ``entropy_coef`` 0.03; target
+copy every 200 episodes; clip 10; γ 0.99. ``riit_online=True``: no off-policy stage, uniform 32 of
+the 128-ring, target copy after every training call.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
+from baselines.common.buffers import EpisodeBatch
+from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
+
+
+class RIIT(MultiAgentActorCriticAlgorithm):
+    """Monotonic mixing critic ``Q_tot(s, π_1..π_n)``; actors maximise it end-to-end, plus adaptive entropy.
+
+    Args:
+        critic_lr: critic learning rate (1e-3).
+        buffer_size / batch_size: on-policy ring (128) and the latest episodes per on-stage (32).
+        off_buffer_size / off_batch_size: off-policy ring (5000) and its uniform batch (64).
+        td_lambda (``lambd``): λ of the on-policy critic targets (0.6).
+        entropy_coef: c of ``-c·H/sg(H)`` (0.03).
+        critic_hidden_dim: per-agent critic width (128).
+        mixing_embed_dim / hypernet_layers / hypernet_embed: the QMixer's (32 / 1 / 64).
+        monotonic: ``pos = |·|`` on the mixing weights (True); False is the paper's ablation.
+        riit_online: the ``riit_online`` variant (no off-policy stage).
+        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    """
+
+    algo_name = "riit"
+    critic = "riit"
+    action_selector = "categorical"
+
+    def __init__(
+        self,
+        policy: str | type = "RnnPolicy",
+        env: Any = None,
+        learning_rate: float | Any = 1e-3,
+        *,
+        critic_lr: float = 1e-3,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        buffer_size: int = 128,
+        batch_size: int = 32,
+        off_buffer_size: int = 5000,
+        off_batch_size: int = 64,
+        td_lambda: float = 0.6,
+        entropy_coef: float = 0.03,
+        critic_hidden_dim: int = 128,
+        mixing_embed_dim: int = 32,
+        hypernet_layers: int = 1,
+        hypernet_embed: int = 64,
+        monotonic: bool = True,
+        positive: str = "abs",
+        riit_online: bool = False,
+        **kwargs: Any,
+    ) -> None:
+        self.riit_online = bool(riit_online)
+        self.off_batch_size = int(off_batch_size)
+        self.monotonic = bool(monotonic)
+        if not self.riit_online and self.off_batch_size > off_buffer_size:
+            raise ValueError(f"RIIT: off_batch_size ({off_batch_size}) cannot exceed off_buffer_size ({off_buffer_size})")
+        kwargs.setdefault(
+            "critic_kwargs",
+            dict(
+                critic_hidden_dim=critic_hidden_dim,
+                obs_agent_id=kwargs.get("obs_agent_id", True),
+                mixing_embed_dim=mixing_embed_dim,
+                hypernet_layers=hypernet_layers,
+                hypernet_embed=hypernet_embed,
+                monotonic=monotonic,
+                positive=positive,
+            ),
+        )
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            critic_lr=critic_lr,
+            optimizer_kwargs={"eps": 1e-7} if optimizer_kwargs is None else optimizer_kwargs,
+            buffer_size=buffer_size,
+            batch_size=batch_size,
+            off_buffer_size=0 if self.riit_online else off_buffer_size,
+            td_lambda=td_lambda,
+            entropy_coef=entropy_coef,
+            **kwargs,
+        )
+
+    # ------------------------------------------------------------------------------ the two-stage procedure
+    def _train_iteration(self) -> None:
+        """Paper Algorithm 1, after the iteration's episodes went into both buffers."""
+        for _ in range(self.updates_per_iteration):
+            self.policy.set_training_mode(True)
+            trained = self.train()
+            if self.riit_online:
+                if trained:
+                    self.policy.update_target()  # riit_online: target copy after every training call
+            else:
+                self._maybe_update_target()
+
+    def train(self) -> bool:
+        """One iteration's stages; returns whether the on-policy stage ran."""
+        if self.riit_online:
+            if len(self.replay_buffer) < self.batch_size:
+                return False
+            batch = self.replay_buffer.sample(self.batch_size)  # uniform 32 of 128
+        else:
+            # 1. off-policy stage: critic only, λ = 0, uniform 64 of 5000 (once 128 episodes are stored)
+            if len(self.off_buffer) >= self.buffer_size:
+                self.train_critic(self.off_buffer.sample(self.off_batch_size), td_lambda=0.0)
+            if len(self.replay_buffer) < self.buffer_size:
+                return False
+            batch = self.replay_buffer.latest(self.batch_size)  # 2. on-policy stage: the latest 32 of 128
+        self.train_critic(batch, td_lambda=self.td_lambda)
+        self.train_actor(batch)
+        return True
+
+    def train_critic(self, batch: EpisodeBatch, td_lambda: float) -> float:
+        """One critic step: ``½ Σ m (Q_tot(s_t, onehot(u_t)) - y_t)² / Σ m`` (critic and its mixer only)."""
+        policy = self.policy
+        mask = batch.mask  # [B, T]
+        onehot = self.onehot_actions(batch)  # [B, T+1, N, A]
+        q_tot = policy.critic_value(batch.obs[:, :-1], batch.state[:, :-1], onehot[:, :-1])  # [B, T]
+        targets = self.critic_targets(batch, td_lambda)  # [B, T]  SARSA TD(λ) on the target critic
+        td_error = (q_tot - targets) * mask
+        loss = 0.5 * (td_error**2).sum() / mask.sum()
+        grad_norm = self._gradient_step(loss, policy.critic_optimizer, policy.critic_parameters())
+        n = mask.sum()
+        self.logger.record("train/critic_loss", float(loss.detach()))
+        self.logger.record("train/loss", float(loss.detach()))
+        self.logger.record("train/td_error_abs", float(td_error.detach().abs().sum() / n))
+        self.logger.record("train/q_taken_mean", float((q_tot.detach() * mask).sum() / n))
+        self.logger.record("train/target_mean", float((targets * mask).sum() / n))
+        self.logger.record("train/critic_grad_norm", grad_norm)
+        return float(loss.detach())
+
+    def train_actor(self, batch: EpisodeBatch) -> float:
+        """One actor step: ``-Σ m Q_tot(s_t, [π_t^i]_i) / Σ m - c·H/sg(H)`` (actor parameters only)."""
+        policy = self.policy
+        mask = batch.mask  # [B, T]
+        n = mask.sum()
+        probs = policy.action_probs(batch.obs, batch.actions, batch.avail)[:, :-1]  # [B, T, N, A]  π, unavailable = 0
+        q_pi = policy.critic_value(batch.obs[:, :-1], batch.state[:, :-1], probs)  # [B, T]  Q_tot(s, π)
+        objective = (q_pi * mask).sum() / n  # J
+        entropy = (categorical_entropy(probs).mean(-1) * mask).sum() / n  # H: masked mean of per-agent entropies
+        loss = -objective + adaptive_entropy_loss(entropy, self.entropy_coef)
+        grad_norm = self._gradient_step(loss, policy.optimizer, policy.actor_parameters())
+        policy.critic_optimizer.zero_grad(set_to_none=True)  # what reached the critic through J never updates it
+        self.logger.record("train/actor_loss", float(loss.detach()))
+        self.logger.record("train/pi_q_mean", float(objective.detach()))
+        self.logger.record("train/entropy", float(entropy.detach()))
+        self.logger.record("train/actor_grad_norm", grad_norm)
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        return float(loss.detach())
