@@ -118,28 +118,14 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
 
     # ------------------------------------------------------------------------------ setup
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:
-        if not env.discrete:
-            raise ValueError(
-                f"{type(self).__name__} needs discrete actions, but {type(env).__name__} has a continuous action space {env.action_space}; "
-                "use the task's discrete mode (e.g. depp/ContinuousPP's discrete actions)"
-            )
+        self._require_discrete_actions(env)
 
     def _build_policy(self) -> None:
         self.policy = self.policy_class(
             self.observation_space,
             self.action_space,
             self.lr_schedule,
-            n_agents=self.n_agents,
-            state_dim=self.state_dim,
-            n_actions=self.n_actions,
-            hidden_size=self.hidden_size,
-            obs_last_action=self.obs_last_action,
-            obs_agent_id=self.obs_agent_id,
-            use_layer_norm=self.use_layer_norm,
-            use_orthogonal=self.use_orthogonal,
-            gain=self.gain,
-            optimizer=self.optimizer_name,
-            optimizer_kwargs=self.optimizer_kwargs,
+            **self._agent_policy_kwargs(),
             critic=type(self).critic,
             critic_kwargs=self.critic_kwargs,
             critic_lr=self.critic_lr,

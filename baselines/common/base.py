@@ -190,6 +190,31 @@ class MultiAgentAlgorithm(BaseAlgorithm):
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:
         """Refuse envs the algorithm cannot run (subclasses extend)."""
 
+    def _require_discrete_actions(self, env: BatchedMultiAgentEnv) -> None:
+        """The check of every discrete-action algorithm: a clear error for a continuous action space."""
+        if not env.discrete:
+            raise ValueError(
+                f"{type(self).__name__} needs discrete actions, but {type(env).__name__} has a continuous action space "
+                f"{env.action_space}; use the task's discrete mode (e.g. depp/ContinuousPP's discrete actions) "
+                "or a continuous-action algorithm"
+            )
+
+    def _agent_policy_kwargs(self) -> dict[str, Any]:
+        """Keywords every multi-agent policy takes: env sizes, the agent network and the optimiser."""
+        return dict(
+            n_agents=self.n_agents,
+            state_dim=self.state_dim,
+            n_actions=self.n_actions,
+            hidden_size=self.hidden_size,
+            obs_last_action=self.obs_last_action,
+            obs_agent_id=self.obs_agent_id,
+            use_layer_norm=self.use_layer_norm,
+            use_orthogonal=self.use_orthogonal,
+            gain=self.gain,
+            optimizer=self.optimizer_name,
+            optimizer_kwargs=self.optimizer_kwargs,
+        )
+
     def _attach_env(self, env: BatchedMultiAgentEnv) -> None:
         self._check_env(env)
         self.env = env  # type: ignore[assignment]
