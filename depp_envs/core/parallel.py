@@ -8,6 +8,7 @@ versioned modules (``depp_envs.discrete_pp_v0`` ...) build their ``parallel_env`
 from __future__ import annotations
 
 import importlib
+import inspect
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -31,11 +32,28 @@ def load_entry_point(entry_point: str | Callable[..., BatchedMultiAgentEnv]) -> 
     return getattr(importlib.import_module(module_name), attr)
 
 
+def construct_task(entry_point: str | Callable[..., BatchedMultiAgentEnv], **kwargs: Any) -> BatchedMultiAgentEnv:
+    """Build a task, refusing configuration keys its constructor does not take with a ``ValueError``."""
+    factory = load_entry_point(entry_point)
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # builtins or C callables: let the call itself complain
+        return factory(**kwargs)
+    params = signature.parameters.values()
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        allowed = [p.name for p in params if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)]
+        unknown = sorted(set(kwargs) - set(allowed))
+        if unknown:
+            name = getattr(factory, "env_name", getattr(factory, "__name__", str(entry_point)))
+            raise ValueError(f"{name}: unknown configuration key(s) {unknown}; allowed keys: {', '.join(sorted(allowed))}")
+    return factory(**kwargs)
+
+
 def build_single_copy(
     entry_point: str | Callable[..., BatchedMultiAgentEnv], *, invalid_action: str = "noop", **config: Any
 ) -> BatchedMultiAgentEnv:
     """One copy of a task, without auto-reset, as the ecosystem adapters use it."""
-    return load_entry_point(entry_point)(num_envs=1, autoreset=False, invalid_action=invalid_action, **config)
+    return construct_task(entry_point, num_envs=1, autoreset=False, invalid_action=invalid_action, **config)
 
 
 class ParallelEnvAdapter(ParallelEnv):

@@ -11,7 +11,7 @@ import gymnasium
 import pettingzoo
 
 from depp_envs.core.batched import BatchedMultiAgentEnv
-from depp_envs.core.parallel import ParallelEnvAdapter, load_entry_point
+from depp_envs.core.parallel import ParallelEnvAdapter, construct_task
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,7 @@ def make_batched(env_id: str, num_envs: int = 1, seed: int | None = None, **kwar
     ``seed`` is stored and applied by the first ``reset()`` call that passes no seed of its own.
     """
     spec = task_spec(env_id)
-    env = load_entry_point(spec.entry_point)(num_envs=num_envs, **{**spec.kwargs, **kwargs})
+    env = construct_task(spec.entry_point, num_envs=num_envs, **{**spec.kwargs, **kwargs})
     if seed is not None:
         env.seed(seed)
     return env

@@ -159,3 +159,12 @@ def test_no_warnings_from_joint_env_under_gym_checker():
         warnings.simplefilter("error")
         env.reset(seed=0)
         env.step(env.action_space.sample())
+
+
+def test_unknown_configuration_key_is_a_value_error_listing_allowed_keys():
+    import depp_envs
+
+    with pytest.raises(ValueError, match=r"unknown configuration key\(s\) \['obs_colour'\]; allowed keys: .*obs_last_action"):
+        depp_envs.make("depp/Battle-3m-v0", obs_colour=True)
+    with pytest.raises(ValueError, match=r"unknown configuration key\(s\) \['speed'\]"):
+        depp_envs.make_batched("matrix_games/Climbing-v0", 2, speed=3)
