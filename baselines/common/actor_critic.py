@@ -176,19 +176,6 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
         self._record_episodes(infos)
         return keep_going
 
-    def _train_iteration(self) -> None:
-        if len(self.replay_buffer) < self.batch_size:
-            return
-        for _ in range(self.updates_per_iteration):
-            self.policy.set_training_mode(True)
-            self.train()
-            self._maybe_update_target()
-
-    def _maybe_update_target(self) -> None:
-        if self._episode_num - self._last_target_update_episode >= self.target_update_interval:
-            self.policy.update_target()
-            self._last_target_update_episode = self._episode_num
-
     # ------------------------------------------------------------------------------ shared pieces of train()
     def onehot_actions(self, batch: EpisodeBatch) -> torch.Tensor:
         """``onehot(u_t) [B, T+1, N, A]`` of the stored actions (zero at padding)."""

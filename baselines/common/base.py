@@ -371,7 +371,19 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         raise NotImplementedError
 
     def _train_iteration(self) -> None:
-        raise NotImplementedError
+        """``updates_per_iteration`` training calls once the buffer holds a batch, with target copies on cadence."""
+        if len(self.replay_buffer) < self.batch_size:
+            return
+        for _ in range(self.updates_per_iteration):
+            self.policy.set_training_mode(True)
+            self.train()
+            self._maybe_update_target()
+
+    def _maybe_update_target(self) -> None:
+        """Copy the target networks every ``target_update_interval`` episodes."""
+        if self._episode_num - self._last_target_update_episode >= self.target_update_interval:
+            self.policy.update_target()
+            self._last_target_update_episode = self._episode_num
 
     def train(self) -> None:
         """One training call (one gradient step per optimiser); defined by each algorithm."""

@@ -195,19 +195,6 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
         self._record_episodes(infos)
         return keep_going
 
-    def _train_iteration(self) -> None:
-        if len(self.replay_buffer) < self.batch_size:
-            return
-        for _ in range(self.updates_per_iteration):
-            self.policy.set_training_mode(True)
-            self.train()
-            self._maybe_update_target()
-
-    def _maybe_update_target(self) -> None:
-        if self._episode_num - self._last_target_update_episode >= self.target_update_interval:
-            self.policy.update_target()
-            self._last_target_update_episode = self._episode_num
-
     # ------------------------------------------------------------------------------ shared pieces of train()
     def double_q_targets(self, batch: EpisodeBatch, online_qs: torch.Tensor) -> torch.Tensor:
         """Target agent utilities at the greedy actions ``[B, T+1, N]`` (algorithms.md §2.4).
