@@ -26,6 +26,10 @@ from gymnasium import spaces
 
 from depp_envs.core.random import CopyStreams, copy_seeds
 
+#: arrays up to this many elements are tested as Python lists in the per-step checks (cheaper than
+#: a numpy reduction's fixed call cost at small batch sizes)
+_SMALL = 64
+
 INVALID_ACTION_MODES = ("raise", "noop")
 
 
@@ -161,6 +165,7 @@ class BatchedMultiAgentEnv(abc.ABC):
         self.step_count = np.zeros(B, dtype=np.int64)
         self._episode_return = np.zeros(B, dtype=np.float64)
         self._needs_reset = np.ones(B, dtype=bool)
+        self._pending_resets = True  # some copy may need reset(): only then is _needs_reset searched
         self._all_copies = np.arange(B)
         # flat index of (copy, agent, action 0) in ``_avail``: the availability of every chosen action is one take
         self._avail_row_start = np.arange(B * N, dtype=np.int64).reshape(B, N) * max(self.n_actions, 1)
@@ -216,28 +221,31 @@ class BatchedMultiAgentEnv(abc.ABC):
         self._reset_copies(self._all_copies, options)
         self._write_observations(None)
         self._needs_reset[:] = False
+        self._pending_resets = False
         B = self.num_envs
         info = {"invalid_actions": np.zeros(B, dtype=np.int64)}
         return self._make_step(np.zeros(B, dtype=np.float64), np.zeros(B, dtype=bool), np.zeros(B, dtype=bool), info)
 
     def step(self, actions: np.ndarray) -> Step:
         """Advance every copy by one step with ``actions`` of shape ``[B, N]`` (or ``[B, N, d]``)."""
-        if self._needs_reset.any():
+        if self._pending_resets and self._needs_reset.any():
             first = int(np.flatnonzero(self._needs_reset)[0])
             raise RuntimeError(f"{self.env_name}: copy {first} needs reset() before step()")
         actions, invalid = self._validate_actions(actions)
         reward, terminated, info = self._step_copies(actions, invalid)
         reward = np.asarray(reward, dtype=np.float64)
         terminated = np.asarray(terminated, dtype=bool)
-        self.step_count += 1
-        truncated = (self.step_count >= self.episode_limit) & ~terminated
-        self._episode_return += reward
+        # out-of-place updates rebound to the attributes: at small B a numpy in-place update costs
+        # several times a fresh array
+        self.step_count = step_count = self.step_count + 1
+        truncated = (step_count >= self.episode_limit) > terminated  # limit reached and not terminated
+        self._episode_return = self._episode_return + reward
         self._write_observations(None)
         done = terminated | truncated
         info["invalid_actions"] = self._zero_invalid_counts.copy() if invalid is self._none_invalid else invalid.sum(axis=1)
         info["episode_return"] = self._episode_return.copy()
-        info["episode_length"] = self.step_count.copy()
-        if done.any():
+        info["episode_length"] = step_count.copy()
+        if (True in done.tolist()) if done.size <= _SMALL else done.any():
             ended = np.flatnonzero(done)
             if self.autoreset:
                 np.copyto(self._final_obs, self._obs)
@@ -254,6 +262,7 @@ class BatchedMultiAgentEnv(abc.ABC):
                 info["final_agent_alive"] = self._final_alive.copy() if self.copy_outputs else self._final_alive
             else:
                 self._needs_reset[ended] = True
+                self._pending_resets = True
         return self._make_step(reward, terminated, truncated, info)
 
     @property
@@ -280,16 +289,20 @@ class BatchedMultiAgentEnv(abc.ABC):
                 raise ValueError(f"{self.env_name}: actions must have shape (num_envs={B}, n_agents={N}), got {arr.shape}")
             if arr.dtype.kind not in "iu":
                 raise ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {arr.dtype}")
-            if arr.size and (arr.min() < 0 or arr.max() >= self.n_actions):
+            arr = arr.astype(np.int64, copy=False)
+            # one pass over the actions: negatives wrap to huge values as unsigned; small batches are
+            # checked as Python lists, which costs less than a numpy reduction's call overhead
+            unsigned = arr.view(np.uint64)
+            top = max(unsigned.ravel().tolist()) if arr.size <= _SMALL else int(unsigned.max())
+            if top >= self.n_actions:
                 bad = (arr < 0) | (arr >= self.n_actions)
                 b, n = (int(i) for i in np.argwhere(bad)[0])
                 raise ValueError(
                     f"{self.env_name}: action {int(arr[b, n])} of agent {self.possible_agents[n]!r} (copy {b}) "
                     f"is out of range; actions are 0..{self.n_actions - 1}"
                 )
-            arr = arr.astype(np.int64, copy=False)
             ok = self._avail.reshape(-1).take(self._avail_row_start + arr)
-            if ok.all():
+            if all(ok.ravel().tolist()) if arr.size <= _SMALL else ok.all():
                 return arr, self._none_invalid
             invalid = ~ok
             if self.invalid_action == "raise":

@@ -61,8 +61,14 @@ def construct_task(entry_point: str | Callable[..., BatchedMultiAgentEnv], **kwa
 def build_single_copy(
     entry_point: str | Callable[..., BatchedMultiAgentEnv], *, invalid_action: str = "noop", **config: Any
 ) -> BatchedMultiAgentEnv:
-    """One copy of a task, without auto-reset, as the ecosystem adapters use it."""
-    return construct_task(entry_point, num_envs=1, autoreset=False, invalid_action=invalid_action, **config)
+    """One copy of a task, without auto-reset, as the ecosystem adapters use it.
+
+    The copy returns its own buffers (``copy_outputs`` off): the adapters copy what they hand out,
+    so a second copy per step would be wasted.
+    """
+    core = construct_task(entry_point, num_envs=1, autoreset=False, invalid_action=invalid_action, **config)
+    core.copy_outputs = False
+    return core
 
 
 class ParallelEnvAdapter(ParallelEnv):
@@ -143,10 +149,12 @@ class ParallelEnvAdapter(ParallelEnv):
         if missing:
             raise ValueError(f"{self.core.env_name}: no action given for live agent(s) {missing}")
         core = self.core
+        index = self._index
         if core.discrete:
-            joint = np.argmax(self._last.avail_actions[0], axis=-1).astype(np.int64)  # dead: their no-op
+            joint = self._last.avail_actions[0].argmax(axis=-1)  # dead agents: their no-op
             for agent in self.agents:
-                joint[self._index[agent]] = _as_discrete_action(core.env_name, agent, actions[agent])
+                value = actions[agent]
+                joint[index[agent]] = value if type(value) is int else _as_discrete_action(core.env_name, agent, value)
             joint = joint[None]
         else:
             joint = np.zeros((1, core.n_agents, *core.action_space.shape), dtype=np.float32)
@@ -156,20 +164,21 @@ class ParallelEnvAdapter(ParallelEnv):
                     raise ValueError(
                         f"{core.env_name}: action of agent {agent!r} must have shape {core.action_space.shape}, got {value.shape}"
                     )
-                joint[0, self._index[agent]] = value
+                joint[0, index[agent]] = value
         step = core.step(joint)
         self._last = step
         live = self.agents
-        ended = bool(step.terminated[0] or step.truncated[0])
-        reward = float(step.reward[0])
-        rewards = {a: reward for a in live}
-        terminations = {a: bool(step.terminated[0]) or not bool(step.agent_alive[0, self._index[a]]) for a in live}
-        truncations = {a: bool(step.truncated[0]) for a in live}
+        terminated = bool(step.terminated[0])
+        truncated = bool(step.truncated[0])
+        rewards = dict.fromkeys(live, float(step.reward[0]))
+        truncations = dict.fromkeys(live, truncated)
+        alive = step.agent_alive[0].tolist()
+        terminations = dict.fromkeys(live, True) if terminated else {a: not alive[index[a]] for a in live}
         observations = self._observations(step, live)
         infos = self._infos(step, live)
-        if ended:
+        if terminated or truncated:
             self.agents = []
-        else:
+        elif not all(alive):
             self.agents = [a for a in live if not terminations[a]]
         if self.render_mode == "human":
             self.render()
@@ -202,23 +211,29 @@ class ParallelEnvAdapter(ParallelEnv):
 
     # ------------------------------------------------------------------ helpers
     def _observations(self, step: Step, agents: list[str]) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for a in agents:
-            i = self._index[a]
-            obs = step.obs[0, i].copy()
-            if self.action_mask_in_obs:
-                out[a] = {"observation": obs, "action_mask": step.avail_actions[0, i].astype(np.int8)}
-            else:
-                out[a] = obs
-        return out
+        # one fresh [N, obs] array per call; each agent gets its row (no other agent's row, and the env
+        # never writes into it again)
+        obs = step.obs[0].copy()
+        if self.action_mask_in_obs:
+            masks = step.avail_actions[0].astype(np.int8)
+            return {a: {"observation": obs[i], "action_mask": masks[i]} for a, i in self._agent_rows(agents)}
+        if len(agents) == len(self.possible_agents):  # all alive: the rows in order
+            return dict(zip(agents, obs))
+        return {a: obs[i] for a, i in self._agent_rows(agents)}
 
     def _infos(self, step: Step, agents: list[str]) -> dict[str, dict]:
-        shared = {k: v[0].item() for k, v in step.info.items() if v.ndim == 1 and not k.startswith("final_")}
+        # the core never auto-resets here, so there are no final_* entries; [B, ...] entries are per-agent data
+        shared = {k: v.item(0) for k, v in step.info.items() if v.ndim == 1}
         if not self.core.discrete:
             return {a: dict(shared) for a in agents}
-        masks = step.avail_actions[0].astype(np.int8)  # one fresh [N, A] array; each agent gets its own row copy
+        masks = step.avail_actions[0].astype(np.int8)  # one fresh [N, A] array; each agent gets its row
+        if len(agents) == len(self.possible_agents):
+            return {a: {**shared, "action_mask": m} for a, m in zip(agents, masks)}
+        return {a: {**shared, "action_mask": masks[i]} for a, i in self._agent_rows(agents)}
+
+    def _agent_rows(self, agents: list[str]) -> list[tuple[str, int]]:
         index = self._index
-        return {a: {**shared, "action_mask": masks[index[a]].copy()} for a in agents}
+        return [(a, index[a]) for a in agents]
 
 
 def _as_discrete_action(env_name: str, agent: str, value: Any) -> int:

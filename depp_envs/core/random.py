@@ -39,7 +39,11 @@ class CopyStreams:
         self.generators: list[np.random.Generator] = []
         self._buffer = np.empty((num_envs, block), dtype=self.dtype)
         self._position = np.full(num_envs, block, dtype=np.int64)
-        self._aligned = True  # all positions equal: draws for all copies are a plain slice
+        # while all positions are equal ("aligned"), draws for all copies are a plain slice and the
+        # common position lives in the Python int ``_head``; ``_position`` is then brought up to date
+        # only when a per-copy operation needs it (``_sync``)
+        self._aligned = True
+        self._head = block
 
     def seed(self, seeds: np.ndarray | list[int] | list[np.random.SeedSequence]) -> None:
         """Re-create every copy's generator, one seed (int or SeedSequence) per copy."""
@@ -48,6 +52,12 @@ class CopyStreams:
         self.generators = [np.random.default_rng(s) for s in seeds]
         self._position[:] = self.block
         self._aligned = True
+        self._head = self.block
+
+    def _sync(self) -> None:
+        """Write the aligned head back to the per-copy positions."""
+        if self._aligned:
+            self._position[:] = self._head
 
     def _refill(self, copies: np.ndarray) -> None:
         """Move each listed copy's unread tail to the front of its block and fill the rest."""
@@ -65,11 +75,12 @@ class CopyStreams:
         if k > self.block:
             raise ValueError(f"uniform: k={k} exceeds the stream block of {self.block}")
         if self._aligned:
-            p = int(self._position[0])
+            p = self._head
             if p + k > self.block:
+                self._sync()
                 self._refill(np.arange(self.num_envs))
                 p = 0
-            self._position += k
+            self._head = p + k
             return self._buffer[:, p : p + k]
         return self.uniform_for(np.arange(self.num_envs), k)
 
@@ -79,7 +90,8 @@ class CopyStreams:
             raise ValueError(f"uniform_for: k={k} exceeds the stream block of {self.block}")
         copies = np.asarray(copies, dtype=np.int64)
         if copies.size == 0:
-            return np.empty((0, k), dtype=np.float64)
+            return np.empty((0, k), dtype=self.dtype)
+        self._sync()
         starts = self._position[copies]
         short = copies[starts + k > self.block]
         if short.size:
@@ -87,10 +99,9 @@ class CopyStreams:
             starts = self._position[copies]
         out = self._buffer[copies[:, None], starts[:, None] + np.arange(k)]
         self._position[copies] = starts + k
-        if copies.size != self.num_envs:
-            self._aligned = False
-        elif not self._aligned:
-            self._aligned = bool(np.all(self._position == self._position[0]))
+        self._aligned = bool(np.all(self._position == self._position[0]))
+        if self._aligned:
+            self._head = int(self._position[0])
         return out
 
 

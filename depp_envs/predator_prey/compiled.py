@@ -55,18 +55,20 @@ def _step_copies(
     floats: np.ndarray,
     reward: np.ndarray,
     caught_step: np.ndarray,
+    terminated: np.ndarray,
 ) -> None:
-    """One step of every copy; writes ``reward`` and ``caught_step`` and updates the world in place.
+    """One step of every copy; writes ``reward``, ``caught_step`` and ``terminated`` and updates the world in place.
 
     ``ints``: width of a padded row, agent draws, first direction draw, first rest draw, dead-prey
     offset, capture_action, capture_freezes, remove_frozen, rest enabled, freeze class, class
-    written on freezing. ``floats``: reward_time, reward_collision.
+    written on freezing, capture_terminal. A copy terminates when no prey is left, no predator is
+    active, or (capture_terminal) it caught a prey this step. ``floats``: reward_time, reward_collision.
     """
     B, N = pos.shape
     P = prey_pos.shape[1]
     wp, a_draws, d0, r0, dead_offset = ints[0], ints[1], ints[2], ints[3], ints[4]
     capture_action, freezes, remove_frozen, rest_enabled = ints[5] != 0, ints[6] != 0, ints[7] != 0, ints[8] != 0
-    freeze_class, freeze_to = ints[9], ints[10]
+    freeze_class, freeze_to, capture_terminal = ints[9], ints[10], ints[11] != 0
     reward_time, reward_collision = floats[0], floats[1]
     n_agent_perms = agent_perms.shape[0]
     n_prey_perms = prey_perms.shape[0]
@@ -159,6 +161,7 @@ def _step_copies(
                         if remove_frozen:
                             pos[b, i] = park[b]
                         break
+        terminated[b] = prey_left[b] == 0 or active_count[b] == 0 or (capture_terminal and n_caught > 0)
 
 
 def _write_views(

@@ -471,6 +471,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
                         int(self._rest_enabled),
                         T.CATCHER if cfg.capture_action else T.PREDATOR,
                         self._freeze_to,
+                        int(cfg.capture_terminal),
                     ],
                     dtype=np.int64,
                 ),  # fmt: skip
@@ -494,20 +495,22 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         out[self._interior_to_local] = (ry + 1 + rr) * gw + (rx + 1 + cc)
         return out
 
-    def _step_compiled(self, actions: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def _step_compiled(self, actions: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One step of every copy in the compiled kernel: ``(reward, terminated)``."""
         args = self._compiled_arguments()
         reward = np.empty(self.num_envs, dtype=np.float64)
         caught_step = np.empty(self.num_envs, dtype=np.int64)
+        terminated = np.empty(self.num_envs, dtype=bool)
         compiled.step_copies(
             actions, u, self._cls, self._pos, self._active, self._active_count, self._frozen_at,
             self._prey_pos, self._prey_last, self._prey_alive, self._prey_offset, self._prey_left,
             self._caught_total, self._misc_total, self._park_g, self._prey_park_g, self._outcomes,
             args["outcome_reward"], args["outcome_misc"], args["agent_perms"], args["prey_perms"],
             self._displacement, self._agent_class, args["rest"], args["step_ints"], args["step_floats"],
-            reward, caught_step,
+            reward, caught_step, terminated,
         )  # fmt: skip
         self._caught_step = caught_step
-        return reward
+        return reward, terminated
 
     def _write_compiled(self, copies: np.ndarray) -> None:
         args = self._compiled_arguments()
@@ -529,16 +532,14 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     def _step_copies(self, actions: np.ndarray, invalid: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         u = _draw(self.random, self._draws_per_step)
         kernel = self.active_kernel
-        if kernel == "numba":
-            reward = self._step_compiled(actions, u)
-        elif kernel == "python":
-            reward = self._step_python(actions, u)
-        else:
-            reward = self._step_numpy(actions, u)
         cfg = self.config
-        terminated = (self._prey_left == 0) | (self._active_count == 0)
-        if cfg.capture_terminal:
-            terminated |= self._caught_step > 0
+        if kernel == "numba":
+            reward, terminated = self._step_compiled(actions, u)
+        else:
+            reward = self._step_python(actions, u) if kernel == "python" else self._step_numpy(actions, u)
+            terminated = (self._prey_left == 0) | (self._active_count == 0)
+            if cfg.capture_terminal:
+                terminated |= self._caught_step > 0
         info = {
             "prey_caught": self._caught_total.copy(),
             "miscaptures": self._misc_total.copy(),

@@ -31,6 +31,23 @@ def test_parallel_reset_and_cached_spaces():
     assert env.metadata["is_parallelizable"] is True
 
 
+def test_parallel_outputs_do_not_alias_the_env_or_each_other():
+    # the adapter hands out rows of fresh arrays: writing into one agent's observation or mask must not
+    # reach the env's buffers, the other agent, or the next step's outputs
+    env = parallel_env(episode_limit=5)
+    obs, infos = env.reset(seed=0)
+    obs_1 = obs["agent_1"].copy()
+    state = env.state()
+    obs["agent_0"][:] = 99.0
+    infos["agent_0"]["action_mask"][:] = 0
+    np.testing.assert_array_equal(obs["agent_1"], obs_1)
+    np.testing.assert_array_equal(env.state(), state)
+    assert not np.shares_memory(obs["agent_0"], env.core._obs)
+    next_obs, _, _, _, next_infos = env.step({"agent_0": 0, "agent_1": 0})  # action 0 needs the mask the env still has
+    assert not np.any(next_obs["agent_0"] == 99.0)
+    np.testing.assert_array_equal(next_infos["agent_1"]["action_mask"], [1, 1, 0])
+
+
 def test_parallel_dead_agent_leaves_agents():
     env = parallel_env(episode_limit=5, p_end=-1.0, kill_agent_at=2)
     env.reset(seed=0)

@@ -225,3 +225,23 @@ def test_copy_streams_partial_draws_keep_each_copy_independent():
     b = CopyStreams(1, block=64)
     b.seed([2])
     np.testing.assert_array_equal(later[1], b.uniform(3)[0])  # copy 1 untouched by copy 0's draws
+
+
+def test_copy_streams_realign_after_partial_draws_and_read_in_order():
+    # aligned slices, a draw for one copy (unaligned), the same draw for the other copy (aligned again),
+    # then aligned slices across a refill: every copy still reads its own generator's numbers in order
+    streams = CopyStreams(2, block=64)
+    streams.seed([21, 22])
+    drawn: list[list[np.ndarray]] = [[], []]
+    for _ in range(3):
+        both = streams.uniform(10).copy()
+        drawn[0].append(both[0])
+        drawn[1].append(both[1])
+        drawn[0].append(streams.uniform_for(np.array([0]), 5)[0].copy())
+        drawn[1].append(streams.uniform_for(np.array([1]), 5)[0].copy())
+        both = streams.uniform(20).copy()  # crosses a refill on the third round
+        drawn[0].append(both[0])
+        drawn[1].append(both[1])
+    for j, seed in enumerate([21, 22]):
+        sequence = np.concatenate(drawn[j])
+        np.testing.assert_array_equal(sequence, np.random.default_rng(seed).random(sequence.size))
