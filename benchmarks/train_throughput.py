@@ -7,6 +7,13 @@ The buffer is first filled with 128 episodes (warm-up, not timed); then ``--iter
 iterations of "collect 8 episodes + 1 gradient step" are timed. The gradient-step figure is the
 median of ``--grad-repeats`` ``train()`` calls on a buffer of 128 full episodes of 50 steps with
 2 agents (``depp/DiscretePP-v0`` with 2 predators and a 50-step limit, so 51 stored indices).
+
+The same run also times a plain reference gradient step on the same batch shape and network
+sizes, written the way epymarl / pymarl2 structure it (a ``GRUCell`` loop over time for the
+online and the target agents, hypernetworks as ``nn.Sequential`` with ``bmm`` mixing on every
+index, the TD(λ) recursion step by step, masked loss, clipping, Adam): the issue's reference
+figure (about 120 ms on its 2-core machine) comes from that structure, so the ratio of the two,
+measured back to back on one machine, is the comparable figure.
 """
 
 from __future__ import annotations
@@ -101,6 +108,108 @@ def gradient_step_time(repeats: int, seed: int = 0) -> dict:
     }
 
 
+class _ReferenceAgent(torch.nn.Module):
+    """fc1 -> ReLU -> GRUCell -> fc2, stepped once per time index."""
+
+    def __init__(self, input_dim: int, hidden: int, n_actions: int) -> None:
+        super().__init__()
+        self.fc1 = torch.nn.Linear(input_dim, hidden)
+        self.rnn = torch.nn.GRUCell(hidden, hidden)
+        self.fc2 = torch.nn.Linear(hidden, n_actions)
+
+    def forward(self, x: torch.Tensor, h: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        h = self.rnn(torch.relu(self.fc1(x)), h)
+        return self.fc2(h), h
+
+
+class _ReferenceMixer(torch.nn.Module):
+    """The QMIX mixer with two-layer hypernetworks for the first and final weights, mixed by bmm."""
+
+    def __init__(self, n_agents: int, state_dim: int, embed: int = 32, hyper: int = 64) -> None:
+        super().__init__()
+        nn = torch.nn
+        self.n_agents, self.embed = n_agents, embed
+        self.hyper_w_1 = nn.Sequential(nn.Linear(state_dim, hyper), nn.ReLU(), nn.Linear(hyper, embed * n_agents))
+        self.hyper_w_final = nn.Sequential(nn.Linear(state_dim, hyper), nn.ReLU(), nn.Linear(hyper, embed))
+        self.hyper_b_1 = nn.Linear(state_dim, embed)
+        self.V = nn.Sequential(nn.Linear(state_dim, embed), nn.ReLU(), nn.Linear(embed, 1))
+
+    def forward(self, qs: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
+        E, T = qs.shape[0], qs.shape[1]
+        s = states.reshape(-1, states.shape[-1])
+        q = qs.reshape(-1, 1, self.n_agents)
+        w1 = torch.abs(self.hyper_w_1(s)).view(-1, self.n_agents, self.embed)
+        hidden = torch.nn.functional.elu(torch.bmm(q, w1) + self.hyper_b_1(s).view(-1, 1, self.embed))
+        w_final = torch.abs(self.hyper_w_final(s)).view(-1, self.embed, 1)
+        return (torch.bmm(hidden, w_final) + self.V(s).view(-1, 1, 1)).view(E, T, 1)
+
+
+def reference_gradient_step_time(repeats: int, seed: int = 0) -> dict:
+    """Median wall time of the plain (epymarl-structured) QMIX gradient step on 128 x 51 x 2 agents."""
+    import copy
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    E, T, N, O, S, A, H = 128, 50, 2, 75, 300, 6, 64  # the same shapes as gradient_step_time
+    gamma, lam = 0.99, 0.6
+    agent = _ReferenceAgent(O + A + N, H, A)
+    mixer = _ReferenceMixer(N, S)
+    target_agent, target_mixer = copy.deepcopy(agent), copy.deepcopy(mixer)
+    params = list(agent.parameters()) + list(mixer.parameters())
+    optimiser = torch.optim.Adam(params, lr=1e-3)
+    obs = torch.as_tensor(rng.integers(0, 2, (E, T + 1, N, O)), dtype=torch.float32)
+    state = torch.as_tensor(rng.integers(0, 2, (E, T + 1, S)), dtype=torch.float32)
+    actions = torch.as_tensor(rng.integers(0, A, (E, T + 1, N)))
+    avail = torch.ones(E, T + 1, N, A)
+    reward = torch.as_tensor(rng.random((E, T)), dtype=torch.float32).unsqueeze(-1)
+    terminated = torch.zeros(E, T, 1)
+    terminated[:, -1] = 1.0
+    mask = torch.ones(E, T, 1)
+    onehot = torch.nn.functional.one_hot(actions, A).float()
+    last_action = torch.cat([torch.zeros_like(onehot[:, :1]), onehot[:, :-1]], dim=1)
+    ids = torch.eye(N).expand(E, N, N)
+
+    def unroll(net: _ReferenceAgent) -> torch.Tensor:
+        h = torch.zeros(E * N, H)
+        out = []
+        for t in range(T + 1):  # agent inputs built per step, as a multi-agent controller does
+            x = torch.cat([obs[:, t], last_action[:, t], ids], dim=-1).reshape(E * N, -1)
+            q, h = net(x, h)
+            out.append(q.view(E, N, A))
+        return torch.stack(out, dim=1)
+
+    def step() -> None:
+        qs = unroll(agent)
+        chosen = torch.gather(qs[:, :-1], 3, actions[:, :-1].unsqueeze(-1)).squeeze(-1)
+        with torch.no_grad():
+            target_qs = unroll(target_agent)
+            greedy = qs.detach().masked_fill(avail == 0, -1e10).argmax(dim=3, keepdim=True)
+            target_max = torch.gather(target_qs, 3, greedy).squeeze(-1)
+            target_tot = target_mixer(target_max, state)
+            returns = torch.zeros(E, T + 1, 1)
+            returns[:, -1] = target_tot[:, -1] * (1 - terminated.sum(dim=1))
+            for t in range(T - 1, -1, -1):
+                returns[:, t] = lam * gamma * returns[:, t + 1] + mask[:, t] * (
+                    reward[:, t] + (1 - lam) * gamma * target_tot[:, t + 1] * (1 - terminated[:, t])
+                )
+            targets = returns[:, :-1]
+        q_tot = mixer(chosen, state[:, :-1])
+        td = (q_tot - targets) * mask
+        loss = (td**2).sum() / mask.sum()
+        optimiser.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, 10.0)
+        optimiser.step()
+
+    times = []
+    for _ in range(repeats + 3):
+        t0 = time.perf_counter()
+        step()
+        times.append(time.perf_counter() - t0)
+    times = times[3:]
+    return {"reference_grad_step_ms_median": 1000 * statistics.median(times), "reference_grad_step_ms_min": 1000 * min(times)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="depp/Battle-3m-v0")
@@ -108,15 +217,19 @@ def main() -> None:
     parser.add_argument("--grad-repeats", type=int, default=20)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--skip-training", action="store_true", help="time only the two gradient steps")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     load_before = os.getloadavg()[0]
     out = {
         "machine": f"{platform.processor() or platform.machine()}, {torch.get_num_threads()} torch thread(s), torch {torch.__version__}",
-        "training": training_throughput(args.env, args.iterations),
+        "training": None if args.skip_training else training_throughput(args.env, args.iterations),
         "gradient_step": gradient_step_time(args.grad_repeats),
+        "reference_gradient_step": reference_gradient_step_time(args.grad_repeats),
         "load_average_1min": {"start": load_before, "end": os.getloadavg()[0], "cpus": os.cpu_count()},
     }
+    ours, reference = out["gradient_step"]["grad_step_ms_median"], out["reference_gradient_step"]["reference_grad_step_ms_median"]
+    out["reference_over_ours"] = reference / ours
     print(json.dumps(out, indent=1))
 
 

@@ -66,7 +66,8 @@ class BattleEnv(BatchedMultiAgentEnv):
         heuristic_ai, heuristic_rest: SMAC's scripted ally controller, not implemented (True raises).
         difficulty, game_version, replay_dir, replay_prefix, window_size_x, window_size_y, debug:
             accepted for SMAC compatibility, no effect.
-        seed: root seed (battle b uses ``seed + env_index_offset + b``), applied at the first reset.
+        seed: root seed (battle b uses ``SeedSequence(seed, spawn_key=(b + env_index_offset,))``,
+            battle.md §8.2), applied at the first reset.
         env_index_offset: global index of battle 0 (so a B = 1 core can reproduce battle b of a batch).
         episode_limit / max_cycles: override the map's limit (agent steps).
         invalid_action, autoreset, copy_outputs, render_mode: see ``BatchedMultiAgentEnv``.
@@ -247,13 +248,19 @@ class BattleEnv(BatchedMultiAgentEnv):
         return self.sim.active_kernel
 
     # ------------------------------------------------------------------ seeding
-    def seed(self, seed: int | None) -> None:
-        """Battle b (global index ``b + env_index_offset``) is seeded with ``seed + env_index_offset + b``."""
-        if seed is not None and self.env_index_offset:
-            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-                raise ValueError(f"seed must be an int or None, got {seed!r}")
-            seed = int(seed) + self.env_index_offset
-        super().seed(seed)
+    def copy_seed_sequences(self, seed: int | None) -> list[np.random.SeedSequence]:
+        """Battle b (global index ``g = b + env_index_offset``) is seeded with ``SeedSequence(seed, spawn_key=(g,))``.
+
+        battle.md §8.2: the stream of a battle depends only on the root seed and its global index, so
+        it does not depend on B, and runs with different root seeds share no stream (with
+        ``seed + g``, seeds s and s + 1 of a B-battle batch would share B - 1 of their streams).
+        """
+        if seed is None:
+            return np.random.SeedSequence().spawn(self.num_envs)
+        if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ValueError(f"seed must be a non-negative int or None, got {seed!r}")
+        first = self.env_index_offset
+        return [np.random.SeedSequence(int(seed), spawn_key=(first + b,)) for b in range(self.num_envs)]
 
     # ------------------------------------------------------------------ task hooks
     def _reset_copies(self, copies: np.ndarray, options: dict[str, Any] | None) -> None:

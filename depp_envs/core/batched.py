@@ -204,13 +204,15 @@ class BatchedMultiAgentEnv(abc.ABC):
 
     # ----------------------------------------------------------------------------- public API
     def seed(self, seed: int | None) -> None:
-        """Re-create every copy's generators: copy j gets ``seed + j`` (fresh entropy for None)."""
-        per_copy = copy_seeds(seed, self.num_envs)
-        sequences = [s if isinstance(s, np.random.SeedSequence) else np.random.SeedSequence(s) for s in per_copy]
-        children = [s.spawn(2) for s in sequences]
+        """Re-create every copy's generators from :meth:`copy_seed_sequences` (fresh entropy for None)."""
+        children = [s.spawn(2) for s in self.copy_seed_sequences(seed)]
         self.random.seed([c[0] for c in children])
         self.reset_random.seed([c[1] for c in children])
         self._seeded = True
+
+    def copy_seed_sequences(self, seed: int | None) -> list[np.random.SeedSequence]:
+        """The root seed material of every copy: copy j gets ``SeedSequence(seed + j)`` (interfaces.md §9)."""
+        return [s if isinstance(s, np.random.SeedSequence) else np.random.SeedSequence(s) for s in copy_seeds(seed, self.num_envs)]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> Step:
         """Reset every copy; ``seed`` re-creates the generators, without it the streams continue."""

@@ -214,6 +214,20 @@ def test_copy_of_a_batch_equals_a_single_core_with_offset():
             assert step.terminated[b] == ss.terminated[0] and step.info["battle_won"][b] == ss.info["battle_won"][0]
 
 
+def test_battles_are_seeded_by_root_seed_and_global_index():
+    # battle.md §8.2: battle b draws from SeedSequence(seed, spawn_key=(b + env_index_offset,)), so
+    # battle 1 of root seed 5 and battle 0 of root seed 6 are different battles (with "seed + b"
+    # they would be the same one)
+    env = BattleEnv("3m", num_envs=3, env_index_offset=4)
+    sequences = env.copy_seed_sequences(5)
+    assert [(s.entropy, s.spawn_key) for s in sequences] == [(5, (4,)), (5, (5,)), (5, (6,))]
+    a = BattleEnv("3m", num_envs=2).reset(seed=5).obs
+    b = BattleEnv("3m", num_envs=2).reset(seed=6).obs
+    assert not np.array_equal(a[1], b[0])
+    with pytest.raises(ValueError, match="seed"):
+        env.copy_seed_sequences(-1)
+
+
 def test_autoreset_returns_fresh_obs_and_final_obs():
     env = BattleEnv("3m", num_envs=2, episode_limit=3)
     frozen = BattleEnv("3m", num_envs=2, episode_limit=3, autoreset=False)
