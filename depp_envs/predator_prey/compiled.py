@@ -56,8 +56,10 @@ def _step_copies(
     reward: np.ndarray,
     caught_step: np.ndarray,
     terminated: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
-    """One step of every copy; writes ``reward``, ``caught_step`` and ``terminated`` and updates the world in place.
+    """One step of copies ``first .. last - 1``; writes ``reward``, ``caught_step`` and ``terminated`` and updates the world in place.
 
     ``ints``: width of a padded row, agent draws, first direction draw, first rest draw, dead-prey
     offset, capture_action, capture_freezes, remove_frozen, rest enabled, freeze class, class
@@ -77,7 +79,7 @@ def _step_copies(
     caught_j = np.empty(P, dtype=np.int64)
     caught_q = np.empty(P, dtype=np.int64)
     hits = np.empty(4 * P, dtype=np.int64)
-    for b in range(B):
+    for b in range(first, last):
         if capture_action:
             for i in range(N):
                 if active[b, i]:
@@ -180,8 +182,10 @@ def _write_views(
     obs: np.ndarray,
     state: np.ndarray,
     avail: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
-    """Observations, state and availability of the listed copies, written from the entity positions.
+    """Observations, state and availability of ``copies[first:last]``, written from the entity positions.
 
     ``obs`` is ``[B, N * wy * wx * 3]``, ``state`` ``[B, H * W * 3]`` and ``avail`` ``[B, N * A]``
     (flat rows, (row, col, channel) order). ``image_cell`` maps a cell's index in a copy's padded
@@ -206,7 +210,7 @@ def _write_views(
     image = np.zeros(3 * gh * gw, dtype=np.float32)
     placed = np.empty(N + P, dtype=np.int64)
     origin = (ry + 1) * gw + rx + 1  # image cell of world cell (0, 0)
-    for index in range(copies.shape[0]):
+    for index in range(first, last):
         b = copies[index]
         offset = base[b]
         n_placed = 0
@@ -261,11 +265,46 @@ def _write_views(
     return None
 
 
+#: calls over fewer copies than this run on one thread (starting the thread team costs more)
+THREADED_MIN_COPIES = 256
+
+
+def thread_blocks(n_copies: int) -> int:
+    """How many threads a kernel call over ``n_copies`` copies uses: numba's thread count (set it with
+    ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``) from ``THREADED_MIN_COPIES`` copies on, else 1."""
+    if numba is None or n_copies < THREADED_MIN_COPIES:
+        return 1
+    return min(numba.get_num_threads(), n_copies)
+
+
+# The threaded kernels cut the copies into n_blocks contiguous blocks, one per thread. Copies never
+# share a cell of the buffers (each has its own region of the padded grids and its own rows), so the
+# blocks are independent and the result is the serial loop's, bit for bit (tested).
+
+
+def _step_copies_threaded(n_blocks: int, *args) -> None:
+    """:func:`step_copies` over all copies (``args`` without ``first, last``), one block per thread."""
+    n_copies = args[3].shape[0]  # pos [B, N]
+    for k in numba.prange(n_blocks):
+        step_copies(*args, k * n_copies // n_blocks, (k + 1) * n_copies // n_blocks)
+
+
+def _write_views_threaded(n_blocks: int, *args) -> None:
+    """:func:`write_views` over all listed copies (``args`` without ``first, last``), one block per thread."""
+    n_copies = args[0].shape[0]  # copies
+    for k in numba.prange(n_blocks):
+        write_views(*args, k * n_copies // n_blocks, (k + 1) * n_copies // n_blocks)
+
+
 if AVAILABLE:
     step_copies = numba.njit(cache=True, nogil=True)(_step_copies)
     write_views = numba.njit(cache=True, nogil=True)(_write_views)
+    step_copies_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_step_copies_threaded)
+    write_views_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_write_views_threaded)
 else:  # pragma: no cover
     step_copies = None
     write_views = None
+    step_copies_threaded = None
+    write_views_threaded = None
 
-__all__ = ["AVAILABLE", "step_copies", "write_views"]
+__all__ = ["AVAILABLE", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]

@@ -501,13 +501,15 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         reward = np.empty(self.num_envs, dtype=np.float64)
         caught_step = np.empty(self.num_envs, dtype=np.int64)
         terminated = np.empty(self.num_envs, dtype=bool)
-        compiled.step_copies(
-            actions, u, self._cls, self._pos, self._active, self._active_count, self._frozen_at,
+        blocks = compiled.thread_blocks(self.num_envs)
+        kernel, lead = (compiled.step_copies_threaded, (blocks,)) if blocks > 1 else (compiled.step_copies, ())
+        kernel(
+            *lead, actions, u, self._cls, self._pos, self._active, self._active_count, self._frozen_at,
             self._prey_pos, self._prey_last, self._prey_alive, self._prey_offset, self._prey_left,
             self._caught_total, self._misc_total, self._park_g, self._prey_park_g, self._outcomes,
             args["outcome_reward"], args["outcome_misc"], args["agent_perms"], args["prey_perms"],
             self._displacement, self._agent_class, args["rest"], args["step_ints"], args["step_floats"],
-            reward, caught_step, terminated,
+            reward, caught_step, terminated, *(() if blocks > 1 else (0, self.num_envs)),
         )  # fmt: skip
         self._caught_step = caught_step
         return reward, terminated
@@ -515,10 +517,12 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     def _write_compiled(self, copies: np.ndarray) -> None:
         args = self._compiled_arguments()
         B = self.num_envs
-        compiled.write_views(
-            copies, self._pos, self._active, self._frozen_at, self._prey_pos, self._prey_alive,
+        blocks = compiled.thread_blocks(copies.shape[0])
+        kernel, lead = (compiled.write_views_threaded, (blocks,)) if blocks > 1 else (compiled.write_views, ())
+        kernel(
+            *lead, copies, self._pos, self._active, self._frozen_at, self._prey_pos, self._prey_alive,
             args["prey_channel"], self._base, self._move_code, self._avail_table, args["image_cell"], args["view_ints"],
-            self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1),
+            self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1), *(() if blocks > 1 else (0, copies.shape[0])),
         )  # fmt: skip
 
     def _orders(self, u: np.ndarray, column: int, count: int, perms: np.ndarray | None, rows: np.ndarray, out: np.ndarray) -> None:

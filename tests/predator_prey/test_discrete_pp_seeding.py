@@ -139,6 +139,31 @@ def test_numba_kernel_agrees_with_numpy(config):
 
 
 @pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
+@pytest.mark.parametrize("config", [{}, CONFIGS[-1]], ids=["default", "last-config"])
+def test_threaded_numba_kernel_equals_the_single_threaded_one(config):
+    """From THREADED_MIN_COPIES copies on the kernels split the copies over numba's threads: same trajectory, bit for bit."""
+    import numba
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has a single thread here")
+    B = compiled.THREADED_MIN_COPIES + 13  # blocks of unequal size
+    threads = numba.get_num_threads()
+    runs = []
+    try:
+        for n in (1, 2):
+            numba.set_num_threads(n)
+            assert compiled.thread_blocks(B) == n
+            env = make(num_envs=B, invalid_action="noop", **config)
+            trace = rollout(env, 3, 120)
+            trace.append((env.predator_positions, env.prey_positions, env.prey_alive, env.frozen, env.grid))
+            runs.append(trace)
+    finally:
+        numba.set_num_threads(threads)
+    assert_same(*runs)
+    assert compiled.thread_blocks(compiled.THREADED_MIN_COPIES - 1) == 1
+
+
+@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
 def test_switching_kernels_mid_episode_keeps_the_trajectory():
     """Kernels share every buffer: alternating them gives the numpy kernel's own trajectory."""
     reference = rollout(_with_kernel("numpy"), 8, 120)
