@@ -56,6 +56,8 @@ def _move_rect(
     step_length: np.ndarray,
     rect: np.ndarray,
     has_heal: bool,
+    first: int,
+    last: int,
 ) -> None:
     """P2-P3 on maps whose mobile units are all ground units on a rectangle of walkable cells.
 
@@ -72,7 +74,7 @@ def _move_rect(
     cx0, cx1, cy0, cy1 = rect[0], rect[1] - 1.0, rect[2], rect[3] - 1.0
     nxs = np.empty(U)
     nys = np.empty(U)
-    for b in range(B):
+    for b in range(first, last):
         for u in range(n_units):
             px = x[b, u]
             py = y[b, u]
@@ -154,6 +156,8 @@ def _enemy_orders(
     mobile: np.ndarray,
     acquire_limit2: np.ndarray,
     default_kind: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
     """P1 (E4-E6) for every battle: rewrite ``kind`` and ``target`` of the enemy slots in place.
 
@@ -163,7 +167,7 @@ def _enemy_orders(
     B, U = x.shape
     nA = np.uint64(n_agents)
     n_units = np.uint64(U)
-    for b in range(B):
+    for b in range(first, last):
         for e in range(nA, n_units):
             ke = e - nA
             if not alive[b, e]:
@@ -224,6 +228,8 @@ def _collision_displacements(
     disp_y: np.ndarray,
     rect: np.ndarray,
     apply_rect: bool,
+    first: int,
+    last: int,
 ) -> int:
     """P4 pairs: write every unit's push-apart displacement; returns the number of overlapping pairs.
 
@@ -239,7 +245,7 @@ def _collision_displacements(
     fx = np.empty(U, dtype=np.float32)
     fy = np.empty(U, dtype=np.float32)
     hit = np.empty(U, dtype=np.bool_)
-    for b in range(B):
+    for b in range(first, last):
         for j in range(n_units):
             fx[j] = np.float32(x[b, j] - 16.0)
             fy[j] = np.float32(y[b, j] - 16.0)
@@ -282,7 +288,7 @@ def _collision_displacements(
             disp_y[b, i] = sy
     if apply_rect and count:  # the terrain step of a rectangle of cells, as in _move_rect
         x0, x1, y0, y1 = rect[0], rect[1], rect[2], rect[3]
-        for b in range(B):
+        for b in range(first, last):
             for i in range(n_units):
                 px = x[b, i]
                 py = y[b, i]
@@ -426,6 +432,8 @@ def _write_features(
     state: np.ndarray,
     avail: np.ndarray,
     alive_out: np.ndarray,
+    first: int,
+    last: int,
 ) -> None:
     """Masks, observations, states and agent liveness of the battles ``rows`` (battle.md §7.3-§7.5).
 
@@ -449,7 +457,7 @@ def _write_features(
     side = 34
     health = np.empty(U)
     shield_frac = np.empty(U)
-    for r_b in range(rows.size):
+    for r_b in range(first, last):
         b = rows[r_b]
         for u in range(U):
             health[u] = hp[b, u] / hp_max[u]
@@ -590,15 +598,87 @@ def _write_features(
             st[off] = np.float32(ts)
 
 
+#: a call runs on several threads from this many units in the battles it covers (battles x units per
+#: battle) on: below it, starting the thread team costs more than the split saves
+THREADED_MIN_UNITS = 4096
+
+
+def thread_blocks(n_battles: int, n_units: int) -> int:
+    """Threads for a kernel call over ``n_battles`` battles of ``n_units`` units: numba's thread count
+    (``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``) when the call is big enough, else 1."""
+    if not AVAILABLE or n_battles * n_units < THREADED_MIN_UNITS or n_battles < 2:
+        return 1
+    return min(numba.get_num_threads(), n_battles)
+
+
+def _dispatch(serial, threaded, n_battles: int, n_units: int, args: tuple):  # noqa: ANN001, ANN202
+    blocks = thread_blocks(n_battles, n_units)
+    if blocks > 1:
+        return threaded(blocks, *args)
+    return serial(*args, 0, n_battles)
+
+
+# The kernels above work battle by battle over [first, last); the threaded versions cut the battles
+# into contiguous blocks, one per thread. Battles never share a buffer row, so the blocks are
+# independent and the results are those of the single-threaded loop, bit for bit (tested).
+# _weapons_single is not split: its shields-before-hit values come from one running sum over all
+# battles (numpy's cumsum order), which ties the battles together.
+
 if AVAILABLE:
-    enemy_orders = numba.njit(cache=True, nogil=True)(_enemy_orders)
-    collision_displacements = numba.njit(cache=True, nogil=True)(_collision_displacements)
-    move_rect = numba.njit(cache=True, nogil=True)(_move_rect)
-    write_features = numba.njit(cache=True, nogil=True)(_write_features)
+    _enemy_orders_serial = numba.njit(cache=True, nogil=True)(_enemy_orders)
+    _collision_serial = numba.njit(cache=True, nogil=True)(_collision_displacements)
+    _move_rect_serial = numba.njit(cache=True, nogil=True)(_move_rect)
+    _write_features_serial = numba.njit(cache=True, nogil=True)(_write_features)
     weapons_single = numba.njit(cache=True, nogil=True)(_weapons_single)
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def _enemy_orders_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+        n = args[0].shape[0]
+        for k in numba.prange(n_blocks):
+            _enemy_orders_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def _collision_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+        n = args[0].shape[0]
+        total = 0
+        for k in numba.prange(n_blocks):
+            total += _collision_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+        return total
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def _move_rect_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+        n = args[0].shape[0]
+        for k in numba.prange(n_blocks):
+            _move_rect_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+
+    @numba.njit(cache=True, nogil=True, parallel=True)
+    def _write_features_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+        n = args[17].shape[0]  # rows
+        for k in numba.prange(n_blocks):
+            _write_features_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+
 else:  # pragma: no cover
     weapons_single = _weapons_single
-    write_features = _write_features
-    move_rect = _move_rect
-    enemy_orders = _enemy_orders
-    collision_displacements = _collision_displacements
+    _enemy_orders_serial, _collision_serial = _enemy_orders, _collision_displacements
+    _move_rect_serial, _write_features_serial = _move_rect, _write_features
+    _enemy_orders_threaded = _collision_threaded = _move_rect_threaded = _write_features_threaded = None
+
+
+def enemy_orders(*args) -> None:  # noqa: ANN002
+    """:func:`_enemy_orders` over every battle (on several threads for big batches)."""
+    _dispatch(_enemy_orders_serial, _enemy_orders_threaded, args[0].shape[0], args[0].shape[1], args)
+
+
+def collision_displacements(*args) -> int:  # noqa: ANN002
+    """:func:`_collision_displacements` over every battle; the number of overlapping pairs."""
+    return _dispatch(_collision_serial, _collision_threaded, args[0].shape[0], args[0].shape[1], args)
+
+
+def move_rect(*args) -> None:  # noqa: ANN002
+    """:func:`_move_rect` over every battle."""
+    _dispatch(_move_rect_serial, _move_rect_threaded, args[0].shape[0], args[0].shape[1], args)
+
+
+def write_features(*args) -> None:  # noqa: ANN002
+    """:func:`_write_features` over the battles ``rows`` (argument 17)."""
+    _dispatch(_write_features_serial, _write_features_threaded, args[17].shape[0], args[0].shape[1], args)
