@@ -13,6 +13,9 @@ batch reproduces a ``B = 1`` run seeded with ``seed + j`` bit for bit.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 _BUFFER_ELEMENTS = 1 << 22  # total float64 numbers held per stream across all copies (32 MiB)
@@ -60,15 +63,29 @@ class CopyStreams:
             self._position[:] = self._head
 
     def _refill(self, copies: np.ndarray) -> None:
-        """Move each listed copy's unread tail to the front of its block and fill the rest."""
-        for j in copies.tolist():
+        """Move each listed copy's unread tail to the front of its block and fill the rest.
+
+        Big refills are shared by a few threads (numpy's generators fill arrays without the GIL);
+        each copy's generator and row belong to one thread, so the numbers are the same.
+        """
+        listed = copies.tolist()
+        workers = _refill_workers(len(listed))
+        if workers > 1:
+            cut = [len(listed) * k // workers for k in range(workers + 1)]
+            list(_refill_pool().map(self._refill_rows, [listed[a:b] for a, b in zip(cut[:-1], cut[1:])]))
+        else:
+            self._refill_rows(listed)
+        self._position[copies] = 0
+
+    def _refill_rows(self, copies: list[int]) -> None:
+        positions = self._position
+        for j in copies:
             row = self._buffer[j]
-            p = int(self._position[j])
+            p = int(positions[j])
             rest = self.block - p
             if rest:
                 row[:rest] = row[p:].copy()
             self.generators[j].random(dtype=self.dtype, out=row[rest:])
-        self._position[copies] = 0
 
     def uniform(self, k: int) -> np.ndarray:
         """Return ``[B, k]`` uniforms in [0, 1), k from each copy's stream (a view, read it at once)."""
@@ -103,6 +120,23 @@ class CopyStreams:
         if self._aligned:
             self._head = int(self._position[0])
         return out
+
+
+#: refills of at least this many copies are shared by up to _REFILL_THREADS threads
+_THREADED_REFILL_COPIES = 256
+_REFILL_THREADS = min(4, os.cpu_count() or 1)
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _refill_workers(n_copies: int) -> int:
+    return _REFILL_THREADS if n_copies >= _THREADED_REFILL_COPIES else 1
+
+
+def _refill_pool() -> ThreadPoolExecutor:
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(_REFILL_THREADS, thread_name_prefix="depp-streams")
+    return _POOL
 
 
 def copy_seeds(seed: int | None, num_envs: int) -> list:

@@ -195,11 +195,13 @@ def test_resolve_episode_limit():
         resolve_episode_limit(0, None, 200)
 
 
-def test_copy_streams_read_each_generator_in_order_across_refills():
-    streams = CopyStreams(3, block=64)
-    streams.seed([11, 12, 13])
+@pytest.mark.parametrize("n_copies", [3, 300])  # 300: refills shared by threads
+def test_copy_streams_read_each_generator_in_order_across_refills(n_copies):
+    seeds = [11 + j for j in range(n_copies)]
+    streams = CopyStreams(n_copies, block=64)
+    streams.seed(seeds)
     drawn = np.concatenate([streams.uniform(7).copy() for _ in range(30)], axis=1)  # 210 numbers: 3 refills
-    for j, seed in enumerate([11, 12, 13]):
+    for j, seed in enumerate(seeds):
         np.testing.assert_array_equal(drawn[j], np.random.default_rng(seed).random(210))
 
 
