@@ -622,7 +622,9 @@ def _dispatch(serial, threaded, n_battles: int, n_units: int, args: tuple):  # n
 # into contiguous blocks, one per thread. Battles never share a buffer row, so the blocks are
 # independent and the results are those of the single-threaded loop, bit for bit (tested).
 # _weapons_single is not split: its shields-before-hit values come from one running sum over all
-# battles (numpy's cumsum order), which ties the battles together.
+# battles (numpy's cumsum order), which ties the battles together. One small wrapper per kernel:
+# numba cannot take the kernel as an argument (first-class functions are experimental and are
+# not cached on disk).
 
 if AVAILABLE:
     _enemy_orders_serial = numba.njit(cache=True, nogil=True)(_enemy_orders)
