@@ -152,6 +152,39 @@ def test_logger_keys(tmp_path):
         assert key in header, key
 
 
+def test_tensorboard_log_writes_the_scalars_the_csv_logger_records(tmp_path):
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    model = small(env="depp/Battle-3m-v0", tensorboard_log=str(tmp_path / "tb"))
+    model.learn(300, tb_log_name="qmix_run")  # SB3's layout: <tensorboard_log>/<tb_log_name>_<n>
+    run_dir = tmp_path / "tb" / "qmix_run_1"
+    assert list(run_dir.glob("events.out.tfevents.*"))
+    events = EventAccumulator(str(run_dir))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    for key in ("rollout/ep_rew_mean", "rollout/win_rate", "rollout/exploration_rate", "train/loss", "train/td_error_abs"):
+        assert key in tags, key
+    assert "time/episodes" not in tags  # recorded with exclude="tensorboard"
+
+    # the same run logged to CSV and TensorBoard at once: the same values at the same steps
+    both = small(env="depp/Battle-3m-v0")
+    both.set_logger(configure(str(tmp_path / "both"), ["csv", "tensorboard"]))
+    both.learn(300)
+    rows = (tmp_path / "both" / "progress.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    csv_loss = [
+        (int(float(r[header.index("time/total_timesteps")])), float(r[header.index("train/loss")]))
+        for r in (row.split(",") for row in rows[1:])
+        if r[header.index("train/loss")]
+    ]
+    events = EventAccumulator(str(tmp_path / "both"))
+    events.Reload()
+    tb_loss = [(e.step, e.value) for e in events.Scalars("train/loss")]
+    assert csv_loss and [step for step, _ in tb_loss] == [step for step, _ in csv_loss]
+    np.testing.assert_allclose([v for _, v in tb_loss], [v for _, v in csv_loss], rtol=1e-6)
+
+
 def test_eval_callback_and_evaluate(tmp_path):
     model = small(env=SHAPED)
     cb = MultiAgentEvalCallback(
