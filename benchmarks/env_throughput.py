@@ -105,17 +105,28 @@ def bench_parallel(env_id: str, steps: int, warmup: int, repeats: int, seed: int
     _obs, infos = env.reset(seed=seed)
     discrete = env.core.discrete
 
-    pool = rng.random((64, len(env.possible_agents), env.core.n_actions)) + 1.0 if discrete else None
+    # uniform over each agent's available actions: a pre-drawn integer r in 0..R-1 (R divisible by
+    # every possible count of available actions) picks entry r mod count of the mask's action list,
+    # looked up by the mask's bytes, so the policy costs little next to the env's step
+    n_actions = env.core.n_actions if discrete else 0
+    R = int(np.lcm.reduce(np.arange(1, n_actions + 1))) if discrete else 1
+    draws = rng.integers(0, R, size=(4096, len(env.possible_agents))).tolist()
+    choices: dict[bytes, list[int]] = {}
     counter = [0]
 
     def act(infos):
-        # uniform over each agent's available actions: argmax of random priorities on the masks
         if discrete:
-            agents = env.agents
             counter[0] += 1
-            masks = np.stack([infos[a]["action_mask"] for a in agents])
-            choice = (pool[counter[0] % 64, : len(agents)] * masks).argmax(axis=1).tolist()
-            return dict(zip(agents, choice))
+            row = draws[counter[0] % 4096]
+            out = {}
+            for k, a in enumerate(env.agents):
+                mask = infos[a]["action_mask"]
+                key = mask.tobytes()
+                available = choices.get(key)
+                if available is None:
+                    available = choices[key] = np.flatnonzero(mask).tolist()
+                out[a] = available[row[k] % len(available)]
+            return out
         return {a: env.action_space(a).sample() for a in env.agents}
 
     def run(n):
