@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from depp_envs.core import threads
+
 try:  # numba is optional: pip install "depp-marl[fast]"
     import numba
 except ImportError:  # pragma: no cover - exercised when the extra is missing
@@ -598,89 +600,90 @@ def _write_features(
             st[off] = np.float32(ts)
 
 
-#: a call runs on several threads from this many units in the battles it covers (battles x units per
-#: battle) on: below it, starting the thread team costs more than the split saves
+#: a call is split over several threads (depp_envs.core.threads) from this many units in the
+#: battles it covers (battles x units per battle) on: below it the hand-off costs more than it saves
 THREADED_MIN_UNITS = 4096
 
 
+def _min_battles(n_units: int) -> int:
+    return max(2, -(-THREADED_MIN_UNITS // max(n_units, 1)))
+
+
 def thread_blocks(n_battles: int, n_units: int) -> int:
-    """Threads for a kernel call over ``n_battles`` battles of ``n_units`` units: numba's thread count
-    (``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``) when the call is big enough, else 1."""
-    if not AVAILABLE or n_battles * n_units < THREADED_MIN_UNITS or n_battles < 2:
+    """Blocks (threads) for a kernel call over ``n_battles`` battles of ``n_units`` units."""
+    if not AVAILABLE:
         return 1
-    return min(numba.get_num_threads(), n_battles)
+    return threads.blocks_for(n_battles, _min_battles(n_units))
 
 
-def _dispatch(serial, threaded, n_battles: int, n_units: int, args: tuple):  # noqa: ANN001, ANN202
-    blocks = thread_blocks(n_battles, n_units)
-    if blocks > 1:
-        return threaded(blocks, *args)
-    return serial(*args, 0, n_battles)
-
-
-# The kernels above work battle by battle over [first, last); the threaded versions cut the battles
-# into contiguous blocks, one per thread. Battles never share a buffer row, so the blocks are
-# independent and the results are those of the single-threaded loop, bit for bit (tested).
-# _weapons_single is not split: its shields-before-hit values come from one running sum over all
-# battles (numpy's cumsum order), which ties the battles together. One small wrapper per kernel:
-# numba cannot take the kernel as an argument (first-class functions are experimental and are
-# not cached on disk).
+# The kernels above work battle by battle over [first, last); big calls cut the battles into
+# contiguous blocks run by several threads (depp_envs.core.threads: numba's own threads through
+# the wrappers below, Python threads in a forked child; the kernels release the GIL). Battles never
+# share a buffer row, so the blocks are independent and the results are those of one call over all
+# battles, bit for bit (tested). _weapons_single is not split: its shields-before-hit values come
+# from one running sum over all battles (numpy's cumsum order), which ties them together. One small
+# wrapper per kernel: numba cannot take the kernel as an argument (first-class functions are
+# experimental and are not cached on disk).
 
 if AVAILABLE:
-    _enemy_orders_serial = numba.njit(cache=True, nogil=True)(_enemy_orders)
-    _collision_serial = numba.njit(cache=True, nogil=True)(_collision_displacements)
-    _move_rect_serial = numba.njit(cache=True, nogil=True)(_move_rect)
-    _write_features_serial = numba.njit(cache=True, nogil=True)(_write_features)
+    _enemy_orders_kernel = numba.njit(cache=True, nogil=True)(_enemy_orders)
+    _collision_kernel = numba.njit(cache=True, nogil=True)(_collision_displacements)
+    _move_rect_kernel = numba.njit(cache=True, nogil=True)(_move_rect)
+    _write_features_kernel = numba.njit(cache=True, nogil=True)(_write_features)
     weapons_single = numba.njit(cache=True, nogil=True)(_weapons_single)
 
     @numba.njit(cache=True, nogil=True, parallel=True)
     def _enemy_orders_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
         n = args[0].shape[0]
         for k in numba.prange(n_blocks):
-            _enemy_orders_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+            _enemy_orders_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
     @numba.njit(cache=True, nogil=True, parallel=True)
     def _collision_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
         n = args[0].shape[0]
         total = 0
         for k in numba.prange(n_blocks):
-            total += _collision_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+            total += _collision_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
         return total
 
     @numba.njit(cache=True, nogil=True, parallel=True)
     def _move_rect_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
         n = args[0].shape[0]
         for k in numba.prange(n_blocks):
-            _move_rect_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+            _move_rect_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
     @numba.njit(cache=True, nogil=True, parallel=True)
     def _write_features_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
         n = args[17].shape[0]  # rows
         for k in numba.prange(n_blocks):
-            _write_features_serial(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+            _write_features_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
 else:  # pragma: no cover
     weapons_single = _weapons_single
-    _enemy_orders_serial, _collision_serial = _enemy_orders, _collision_displacements
-    _move_rect_serial, _write_features_serial = _move_rect, _write_features
+    _enemy_orders_kernel, _collision_kernel = _enemy_orders, _collision_displacements
+    _move_rect_kernel, _write_features_kernel = _move_rect, _write_features
     _enemy_orders_threaded = _collision_threaded = _move_rect_threaded = _write_features_threaded = None
 
 
+def _split(kernel, native, n_battles: int, n_units: int, args: tuple) -> list:  # noqa: ANN001
+    return threads.run_kernel(kernel, native, n_battles, _min_battles(n_units) if AVAILABLE else n_battles + 1, *args)
+
+
 def enemy_orders(*args) -> None:  # noqa: ANN002
-    """:func:`_enemy_orders` over every battle (on several threads for big batches)."""
-    _dispatch(_enemy_orders_serial, _enemy_orders_threaded, args[0].shape[0], args[0].shape[1], args)
+    """:func:`_enemy_orders` over every battle."""
+    _split(_enemy_orders_kernel, _enemy_orders_threaded, args[0].shape[0], args[0].shape[1], args)
 
 
 def collision_displacements(*args) -> int:  # noqa: ANN002
     """:func:`_collision_displacements` over every battle; the number of overlapping pairs."""
-    return _dispatch(_collision_serial, _collision_threaded, args[0].shape[0], args[0].shape[1], args)
+    return sum(_split(_collision_kernel, _collision_threaded, args[0].shape[0], args[0].shape[1], args))
 
 
 def move_rect(*args) -> None:  # noqa: ANN002
     """:func:`_move_rect` over every battle."""
-    _dispatch(_move_rect_serial, _move_rect_threaded, args[0].shape[0], args[0].shape[1], args)
+    _split(_move_rect_kernel, _move_rect_threaded, args[0].shape[0], args[0].shape[1], args)
 
 
 def write_features(*args) -> None:  # noqa: ANN002
     """:func:`_write_features` over the battles ``rows`` (argument 17)."""
-    _dispatch(_write_features_serial, _write_features_threaded, args[17].shape[0], args[0].shape[1], args)
+    _split(_write_features_kernel, _write_features_threaded, args[17].shape[0], args[0].shape[1], args)

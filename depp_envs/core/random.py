@@ -13,10 +13,9 @@ batch reproduces a ``B = 1`` run seeded with ``seed + j`` bit for bit.
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
+
+from depp_envs.core import threads
 
 _BUFFER_ELEMENTS = 1 << 22  # total float64 numbers held per stream across all copies (32 MiB)
 
@@ -69,17 +68,12 @@ class CopyStreams:
         each copy's generator and row belong to one thread, so the numbers are the same.
         """
         listed = copies.tolist()
-        workers = _refill_workers(len(listed))
-        if workers > 1:
-            cut = [len(listed) * k // workers for k in range(workers + 1)]
-            list(_refill_pool().map(self._refill_rows, [listed[a:b] for a, b in zip(cut[:-1], cut[1:])]))
-        else:
-            self._refill_rows(listed)
+        threads.run_in_blocks(self._refill_rows, len(listed), threads.blocks_for(len(listed), _THREADED_REFILL_COPIES), listed)
         self._position[copies] = 0
 
-    def _refill_rows(self, copies: list[int]) -> None:
+    def _refill_rows(self, copies: list[int], first: int, last: int) -> None:
         positions = self._position
-        for j in copies:
+        for j in copies[first:last]:
             row = self._buffer[j]
             p = int(positions[j])
             rest = self.block - p
@@ -122,21 +116,8 @@ class CopyStreams:
         return out
 
 
-#: refills of at least this many copies are shared by up to _REFILL_THREADS threads
+#: refills of at least this many copies are shared by the worker threads (depp_envs.core.threads)
 _THREADED_REFILL_COPIES = 256
-_REFILL_THREADS = min(4, os.cpu_count() or 1)
-_POOL: ThreadPoolExecutor | None = None
-
-
-def _refill_workers(n_copies: int) -> int:
-    return _REFILL_THREADS if n_copies >= _THREADED_REFILL_COPIES else 1
-
-
-def _refill_pool() -> ThreadPoolExecutor:
-    global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(_REFILL_THREADS, thread_name_prefix="depp-streams")
-    return _POOL
 
 
 def copy_seeds(seed: int | None, num_envs: int) -> list:

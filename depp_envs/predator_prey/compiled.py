@@ -265,21 +265,14 @@ def _write_views(
     return None
 
 
-#: calls over fewer copies than this run on one thread (starting the thread team costs more)
+#: calls over fewer copies than this run in the calling thread only (see depp_envs.core.threads)
 THREADED_MIN_COPIES = 256
 
-
-def thread_blocks(n_copies: int) -> int:
-    """How many threads a kernel call over ``n_copies`` copies uses: numba's thread count (set it with
-    ``NUMBA_NUM_THREADS`` or ``numba.set_num_threads``) from ``THREADED_MIN_COPIES`` copies on, else 1."""
-    if numba is None or n_copies < THREADED_MIN_COPIES:
-        return 1
-    return min(numba.get_num_threads(), n_copies)
-
-
-# The threaded kernels cut the copies into n_blocks contiguous blocks, one per thread. Copies never
-# share a cell of the buffers (each has its own region of the padded grids and its own rows), so the
-# blocks are independent and the result is the serial loop's, bit for bit (tested).
+# Big calls cut the copies into contiguous blocks run by several threads (depp_envs.core.threads:
+# numba's own threads through the wrappers below, or Python threads in a forked child; the kernels
+# release the GIL). Copies never share a cell of the buffers (each has its own region of the padded
+# grids and its own rows), so the blocks are independent and the result is the one of a single
+# call over all copies, bit for bit (tested).
 
 
 def _step_copies_threaded(n_blocks: int, *args) -> None:
@@ -302,9 +295,6 @@ if AVAILABLE:
     step_copies_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_step_copies_threaded)
     write_views_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_write_views_threaded)
 else:  # pragma: no cover
-    step_copies = None
-    write_views = None
-    step_copies_threaded = None
-    write_views_threaded = None
+    step_copies = write_views = step_copies_threaded = write_views_threaded = None
 
-__all__ = ["AVAILABLE", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]
+__all__ = ["AVAILABLE", "THREADED_MIN_COPIES", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]

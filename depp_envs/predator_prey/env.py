@@ -35,6 +35,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.lib.stride_tricks import as_strided
 
+from depp_envs.core import threads
 from depp_envs.core.batched import BatchedMultiAgentEnv, check_unknown_kwargs, resolve_episode_limit
 from depp_envs.core.random import CopyStreams
 from depp_envs.predator_prey import compiled
@@ -501,15 +502,14 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         reward = np.empty(self.num_envs, dtype=np.float64)
         caught_step = np.empty(self.num_envs, dtype=np.int64)
         terminated = np.empty(self.num_envs, dtype=bool)
-        blocks = compiled.thread_blocks(self.num_envs)
-        kernel, lead = (compiled.step_copies_threaded, (blocks,)) if blocks > 1 else (compiled.step_copies, ())
-        kernel(
-            *lead, actions, u, self._cls, self._pos, self._active, self._active_count, self._frozen_at,
+        threads.run_kernel(
+            compiled.step_copies, compiled.step_copies_threaded, self.num_envs, compiled.THREADED_MIN_COPIES,
+            actions, u, self._cls, self._pos, self._active, self._active_count, self._frozen_at,
             self._prey_pos, self._prey_last, self._prey_alive, self._prey_offset, self._prey_left,
             self._caught_total, self._misc_total, self._park_g, self._prey_park_g, self._outcomes,
             args["outcome_reward"], args["outcome_misc"], args["agent_perms"], args["prey_perms"],
             self._displacement, self._agent_class, args["rest"], args["step_ints"], args["step_floats"],
-            reward, caught_step, terminated, *(() if blocks > 1 else (0, self.num_envs)),
+            reward, caught_step, terminated,
         )  # fmt: skip
         self._caught_step = caught_step
         return reward, terminated
@@ -517,12 +517,11 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     def _write_compiled(self, copies: np.ndarray) -> None:
         args = self._compiled_arguments()
         B = self.num_envs
-        blocks = compiled.thread_blocks(copies.shape[0])
-        kernel, lead = (compiled.write_views_threaded, (blocks,)) if blocks > 1 else (compiled.write_views, ())
-        kernel(
-            *lead, copies, self._pos, self._active, self._frozen_at, self._prey_pos, self._prey_alive,
+        threads.run_kernel(
+            compiled.write_views, compiled.write_views_threaded, copies.shape[0], compiled.THREADED_MIN_COPIES,
+            copies, self._pos, self._active, self._frozen_at, self._prey_pos, self._prey_alive,
             args["prey_channel"], self._base, self._move_code, self._avail_table, args["image_cell"], args["view_ints"],
-            self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1), *(() if blocks > 1 else (0, copies.shape[0])),
+            self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1),
         )  # fmt: skip
 
     def _orders(self, u: np.ndarray, column: int, count: int, perms: np.ndarray | None, rows: np.ndarray, out: np.ndarray) -> None:

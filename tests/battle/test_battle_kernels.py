@@ -65,32 +65,36 @@ def test_numba_kernels_agree_with_numpy(map_name: str, num_envs: int, n_steps: i
 
 
 @pytest.mark.parametrize(("map_name", "num_envs"), [("27m_vs_30m", 75), ("3m", 700), ("MMM2", 200)])
-def test_threaded_kernels_equal_the_single_threaded_ones(map_name: str, num_envs: int) -> None:
-    """Batches of at least THREADED_MIN_UNITS units split the battles over numba's threads: identical trajectories."""
-    import numba
+def test_threaded_kernels_equal_the_single_threaded_ones(map_name: str, num_envs: int, monkeypatch) -> None:
+    """Batches of at least THREADED_MIN_UNITS units split the battles over threads (numba's, or Python threads
+    as in a forked child): identical trajectories."""
+    from depp_envs.core import threads
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("numba has a single thread here")
-    threads = numba.get_num_threads()
+    modes = ((1, False), (3, False), (3, True))  # (threads, run as in a forked child)
+    before = threads.get_num_threads()
     envs, steps = [], []
     try:
-        for n in (1, 2):
-            numba.set_num_threads(n)
+        for n, forked in modes:
+            threads.set_num_threads(n)
             env = BattleEnv(map_name, num_envs=num_envs)
-            assert compiled.thread_blocks(num_envs, env.sim.n_units) == n  # one block each, then two
+            assert compiled.thread_blocks(num_envs, env.sim.n_units) == n  # one block, then three
             envs.append(env)
+            monkeypatch.setattr(threads, "_forked_child", forked)
             steps.append(env.reset(seed=5))
-        _assert_same_step(steps[0], steps[1], envs[0], envs[1], f"{map_name} reset")
+        for k in (1, 2):
+            _assert_same_step(steps[0], steps[k], envs[0], envs[k], f"{map_name} reset")
         rng = np.random.default_rng(9)
         for t in range(40):
             actions = random_available(steps[0].avail_actions, rng)
             steps = []
-            for n, env in zip((1, 2), envs):
-                numba.set_num_threads(n)
+            for (n, forked), env in zip(modes, envs):
+                threads.set_num_threads(n)
+                monkeypatch.setattr(threads, "_forked_child", forked)
                 steps.append(env.step(actions))
-            _assert_same_step(steps[0], steps[1], envs[0], envs[1], f"{map_name} step {t}")
+            for k in (1, 2):
+                _assert_same_step(steps[0], steps[k], envs[0], envs[k], f"{map_name} step {t}")
     finally:
-        numba.set_num_threads(threads)
+        threads.set_num_threads(before)
     assert compiled.thread_blocks(2, compiled.THREADED_MIN_UNITS // 2 - 1) == 1
 
 

@@ -140,27 +140,28 @@ def test_numba_kernel_agrees_with_numpy(config):
 
 @pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
 @pytest.mark.parametrize("config", [{}, CONFIGS[-1]], ids=["default", "last-config"])
-def test_threaded_numba_kernel_equals_the_single_threaded_one(config):
-    """From THREADED_MIN_COPIES copies on the kernels split the copies over numba's threads: same trajectory, bit for bit."""
-    import numba
+def test_threaded_numba_kernel_equals_the_single_threaded_one(config, monkeypatch):
+    """From THREADED_MIN_COPIES copies on the kernels split the copies over threads (numba's, or Python
+    threads as in a forked child): the same trajectory as one thread, bit for bit."""
+    from depp_envs.core import threads
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("numba has a single thread here")
     B = compiled.THREADED_MIN_COPIES + 13  # blocks of unequal size
-    threads = numba.get_num_threads()
+    before = threads.get_num_threads()
     runs = []
     try:
-        for n in (1, 2):
-            numba.set_num_threads(n)
-            assert compiled.thread_blocks(B) == n
+        for n, forked in ((1, False), (3, False), (3, True)):
+            threads.set_num_threads(n)
+            monkeypatch.setattr(threads, "_forked_child", forked)
+            assert threads.blocks_for(B, compiled.THREADED_MIN_COPIES) == n
             env = make(num_envs=B, invalid_action="noop", **config)
             trace = rollout(env, 3, 120)
             trace.append((env.predator_positions, env.prey_positions, env.prey_alive, env.frozen, env.grid))
             runs.append(trace)
     finally:
-        numba.set_num_threads(threads)
-    assert_same(*runs)
-    assert compiled.thread_blocks(compiled.THREADED_MIN_COPIES - 1) == 1
+        threads.set_num_threads(before)
+    assert_same(runs[0], runs[1])
+    assert_same(runs[0], runs[2])
+    assert threads.blocks_for(compiled.THREADED_MIN_COPIES - 1, compiled.THREADED_MIN_COPIES) == 1
 
 
 @pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
