@@ -153,8 +153,7 @@ def test_logger_keys(tmp_path):
 
 
 def test_tensorboard_log_writes_the_scalars_the_csv_logger_records(tmp_path):
-    pytest.importorskip("tensorboard")
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator  # the dev extra has tensorboard
 
     model = small(env="depp/Battle-3m-v0", tensorboard_log=str(tmp_path / "tb"))
     model.learn(300, tb_log_name="qmix_run")  # SB3's layout: <tensorboard_log>/<tb_log_name>_<n>
