@@ -81,7 +81,8 @@ def _forget_pool_in_child() -> None:  # the parent's worker threads do not exist
     _forked_child = True
 
 
-os.register_at_fork(after_in_child=_forget_pool_in_child)
+if hasattr(os, "register_at_fork"):  # POSIX; without fork there is no child to protect
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
 
 
 def blocks_for(n_items: int, min_items: int) -> int:

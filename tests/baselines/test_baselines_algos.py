@@ -19,14 +19,6 @@ SHAPED = "matrix_games/NonMonotonicShaped-v0"
 NONMONO = "matrix_games/NonMonotonic-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def test_cadence_one_step_per_8_episodes_and_target_every_200_episodes():
     model = QMIX(env=depp_envs.make_batched(NONMONO, 8), n_envs=8, batch_size=8, buffer_size=64, seed=0)
     copies = []

@@ -27,14 +27,6 @@ from baselines.networks.agents import RNNAgent, plan_segments
 from baselines.networks.mixers import QMixer, QMIXMixer
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 # ------------------------------------------------------------------------------ references (the plain formulation)
 def reference_qmix_mixer(mixer: QMIXMixer, qs: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
     """algorithms.md §4.2 through the hypernetwork modules, ``bmm`` for the mixing products."""

@@ -29,14 +29,6 @@ SHAPED = "matrix_games/NonMonotonicShaped-v0"
 DPP = "depp/DiscretePP-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def t(x):
     return torch.tensor(x, dtype=torch.float64)
 

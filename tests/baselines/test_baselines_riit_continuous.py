@@ -17,14 +17,6 @@ from baselines.networks.critics import RIITCritic
 CPP = "depp/ContinuousPP-3a-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def cpp(n: int = 4, **kw):
     return depp_envs.make_batched(CPP, n, **kw)
 

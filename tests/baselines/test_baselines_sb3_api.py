@@ -18,14 +18,6 @@ SHAPED = "matrix_games/NonMonotonicShaped-v0"
 DPP = "depp/DiscretePP-v0"
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def small(cls=QMIX, env=DPP, **kw):
     return cls(env=env, n_envs=2, batch_size=2, buffer_size=8, seed=0, **kw)
 

@@ -22,14 +22,6 @@ DPP = "depp/DiscretePP-v0"
 VARIANTS = [Qatten, QPLEX, OWQMIX, CWQMIX]
 
 
-@pytest.fixture(autouse=True)
-def _one_thread():
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
-
-
 def small(cls, env=DPP, **kw):
     return cls(env=env, n_envs=2, batch_size=2, buffer_size=8, seed=0, **kw)
 

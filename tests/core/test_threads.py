@@ -50,12 +50,31 @@ def _child(queue):
     queue.put(ok and threads._forked_child)
 
 
+def test_the_at_fork_handler_drops_the_pool_and_switches_to_python_threads(monkeypatch):
+    # what the handler does in a forked child, checked in this process (state restored afterwards)
+    before = threads.get_num_threads()
+    try:
+        threads.set_num_threads(2)
+        stale = object()  # stands for the parent's pool, whose threads a child does not have
+        monkeypatch.setattr(threads, "_pool", stale)
+        monkeypatch.setattr(threads, "_forked_child", False)
+        monkeypatch.setattr(threads, "_pool_lock", threads._pool_lock)
+        threads._forget_pool_in_child()
+        assert threads._pool is None and threads._forked_child is True
+        # the split now goes to Python threads, never to the native (numba) wrapper
+        out = threads.run_kernel(lambda tag, first, last: (first, last), lambda n, tag: "native", 10, 2, "x")
+        assert out == [(0, 5), (5, 10)]
+        assert threads._pool is not None and threads._pool is not stale
+        threads._pool.shutdown(wait=True)
+    finally:
+        monkeypatch.undo()
+        threads.set_num_threads(before)
+
+
 def test_a_forked_child_rebuilds_the_worker_pool():
     # the parent's pool threads do not survive fork(); a child that reused the parent's pool object
     # would wait forever on work nobody runs, and numba's OpenMP threads abort a forked child, so
     # there the kernels' blocks go to Python threads
-    if "fork" not in multiprocessing.get_all_start_methods():
-        pytest.skip("no fork on this platform")
     before = threads.get_num_threads()
     try:
         threads.set_num_threads(2)
