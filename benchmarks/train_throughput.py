@@ -4,16 +4,17 @@
 
 Settings: the paper's ``qmix`` preset (8 envs, batch 128 episodes, buffer 5000, GRU 64, TD(λ) 0.6).
 The buffer is first filled with 128 episodes (warm-up, not timed); then ``--iterations``
-iterations of "collect 8 episodes + 1 gradient step" are timed. The gradient-step figure is the
-median of ``--grad-repeats`` ``train()`` calls on a buffer of 128 full episodes of 50 steps with
-2 agents (``depp/DiscretePP-v0`` with 2 predators and a 50-step limit, so 51 stored indices).
+iterations of "collect 8 episodes + 1 gradient step" are timed. The gradient step is
+``train()`` on a fixed batch of 128 full episodes of 50 steps with 2 agents (``depp/DiscretePP-v0``
+with 2 predators and a 50-step limit, so 51 stored indices).
 
 The same run also times a plain reference gradient step on the same batch shape and network
 sizes, written the way epymarl / pymarl2 structure it (a ``GRUCell`` loop over time for the
 online and the target agents, hypernetworks as ``nn.Sequential`` with ``bmm`` mixing on every
 index, the TD(λ) recursion step by step, masked loss, clipping, Adam): the issue's reference
-figure (about 120 ms on its 2-core machine) comes from that structure, so the ratio of the two,
-measured back to back on one machine, is the comparable figure.
+figure (about 120 ms on its 2-core machine) comes from that structure. The two take turns:
+``--grad-rounds`` rounds of ``--grad-repeats`` calls each, and the median over rounds of the
+per-round ratio is the comparable figure on a shared machine.
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def training_throughput(env_id: str, iterations: int, seed: int = 0) -> dict:
     }
 
 
-def gradient_step_time(repeats: int, seed: int = 0) -> dict:
+def our_gradient_step(seed: int = 0):
+    """``model.train()`` of the ``qmix`` preset on a fixed batch of 128 full 50-step episodes with 2 agents."""
     env = depp_envs.make_batched("depp/DiscretePP-v0", 8, n_agents=2, episode_limit=50)
     model = QMIX.from_preset("qmix", env=env, seed=seed)
     N, O, S, A, T = model.n_agents, model.obs_dim, model.state_dim, model.n_actions, 50
@@ -84,28 +86,47 @@ def gradient_step_time(repeats: int, seed: int = 0) -> dict:
     model.replay_buffer.add(data)
     model.learn(1)  # logger
     model.policy.set_training_mode(True)
-    times, cpu_times, sample_times = [], [], []
-    for _ in range(repeats + 3):
-        t0 = time.perf_counter()
-        batch = model.replay_buffer.sample(128)
-        t1 = time.perf_counter()
-        model.replay_buffer.sample = lambda k, b=batch: b
-        c1 = time.process_time()
-        model.train()
-        t2 = time.perf_counter()
-        cpu_times.append(time.process_time() - c1)
-        del model.replay_buffer.sample
-        times.append(t2 - t1)
-        sample_times.append(t1 - t0)
-    times, cpu_times, sample_times = times[3:], cpu_times[3:], sample_times[3:]
-    return {
-        "batch": f"{E} episodes x {T + 1} indices x {N} agents",
-        "grad_step_ms_median": 1000 * statistics.median(times),
-        "grad_step_ms_min": 1000 * min(times),
-        # CPU seconds of this process (all its threads): less sensitive than wall time to other jobs on a shared box
-        "grad_step_cpu_ms_median": 1000 * statistics.median(cpu_times),
-        "sample_ms_median": 1000 * statistics.median(sample_times),
-    }
+    t0 = time.perf_counter()
+    batch = model.replay_buffer.sample(128)
+    sample_ms = 1000 * (time.perf_counter() - t0)
+    model.replay_buffer.sample = lambda k, b=batch: b
+    return model.train, {"batch": f"{E} episodes x {T + 1} indices x {N} agents", "sample_ms": sample_ms}
+
+
+def alternate(steps: dict, rounds: int, repeats: int) -> dict:
+    """Time each step function ``repeats`` times per round, the functions taking turns over ``rounds`` rounds.
+
+    Per function: the median over all calls and the median of the per-round medians; per round,
+    the ratio of each function's median to the first's, whose median is the comparable figure on
+    a shared machine (slow phases of other jobs hit both sides of a round alike).
+    """
+    for step in steps.values():  # warm-up (allocations, compilation)
+        for _ in range(3):
+            step()
+    calls = {name: [] for name in steps}
+    round_medians = {name: [] for name in steps}
+    for _ in range(rounds):
+        for name, step in steps.items():
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                step()
+                times.append(time.perf_counter() - t0)
+            calls[name] += times
+            round_medians[name].append(statistics.median(times))
+    first = next(iter(steps))
+    out = {}
+    for name in steps:
+        out[name] = {
+            "ms_median": 1000 * statistics.median(calls[name]),
+            "ms_min": 1000 * min(calls[name]),
+            "ms_round_medians": [round(1000 * m, 1) for m in round_medians[name]],
+        }
+        if name != first:
+            ratios = [b / a for a, b in zip(round_medians[first], round_medians[name])]
+            out[name][f"over_{first}_per_round"] = [round(r, 2) for r in ratios]
+            out[name][f"over_{first}_median"] = statistics.median(ratios)
+    return out
 
 
 class _ReferenceAgent(torch.nn.Module):
@@ -144,8 +165,8 @@ class _ReferenceMixer(torch.nn.Module):
         return (torch.bmm(hidden, w_final) + self.V(s).view(-1, 1, 1)).view(E, T, 1)
 
 
-def reference_gradient_step_time(repeats: int, seed: int = 0) -> dict:
-    """Median wall time of the plain (epymarl-structured) QMIX gradient step on 128 x 51 x 2 agents."""
+def reference_gradient_step(seed: int = 0):
+    """The plain (epymarl-structured) QMIX gradient step on 128 x 51 x 2 agents, as a function."""
     import copy
 
     torch.manual_seed(seed)
@@ -201,20 +222,15 @@ def reference_gradient_step_time(repeats: int, seed: int = 0) -> dict:
         torch.nn.utils.clip_grad_norm_(params, 10.0)
         optimiser.step()
 
-    times = []
-    for _ in range(repeats + 3):
-        t0 = time.perf_counter()
-        step()
-        times.append(time.perf_counter() - t0)
-    times = times[3:]
-    return {"reference_grad_step_ms_median": 1000 * statistics.median(times), "reference_grad_step_ms_min": 1000 * min(times)}
+    return step
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="depp/Battle-3m-v0")
     parser.add_argument("--iterations", type=int, default=40)
-    parser.add_argument("--grad-repeats", type=int, default=20)
+    parser.add_argument("--grad-rounds", type=int, default=6, help="rounds of the alternated gradient-step timing")
+    parser.add_argument("--grad-repeats", type=int, default=5, help="calls per side and round")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--skip-training", action="store_true", help="time only the two gradient steps")
@@ -224,12 +240,12 @@ def main() -> None:
     out = {
         "machine": f"{platform.processor() or platform.machine()}, {torch.get_num_threads()} torch thread(s), torch {torch.__version__}",
         "training": None if args.skip_training else training_throughput(args.env, args.iterations),
-        "gradient_step": gradient_step_time(args.grad_repeats),
-        "reference_gradient_step": reference_gradient_step_time(args.grad_repeats),
-        "load_average_1min": {"start": load_before, "end": os.getloadavg()[0], "cpus": os.cpu_count()},
     }
-    ours, reference = out["gradient_step"]["grad_step_ms_median"], out["reference_gradient_step"]["reference_grad_step_ms_median"]
-    out["reference_over_ours"] = reference / ours
+    ours, info = our_gradient_step()
+    timing = alternate({"ours": ours, "reference": reference_gradient_step()}, args.grad_rounds, args.grad_repeats)
+    out["gradient_step"] = {**info, **timing}
+    out["reference_over_ours"] = timing["reference"]["over_ours_median"]
+    out["load_average_1min"] = {"start": load_before, "end": os.getloadavg()[0], "cpus": os.cpu_count()}
     print(json.dumps(out, indent=1))
 
 

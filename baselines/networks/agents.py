@@ -5,7 +5,9 @@ action. They offer two entry points:
 
 - ``step(x [M, in], h [M, H]) -> (out [M, A], h')``: one time step, used while acting;
 - ``unroll(x [M, T, in], lengths=None) -> out [M, T, A]``: a whole padded sequence from a zero
-  hidden state, used in training (the GRU runs as fused ``nn.GRU`` calls instead of a Python loop).
+  hidden state, used in training (the GRU runs as :func:`~baselines.networks.gru.gru_sequence`: one
+  autograd node per sequence with a hand-written backward pass, and with numba one compiled call
+  for the gate arithmetic of each step).
   With ``lengths`` (valid indices per row) the recurrent agent skips most of the padding: rows are
   sorted by length and the time axis is cut into a few segments, each unrolled only for the rows
   still running (:func:`plan_segments`); outputs at padded indices are then meaningless.
@@ -18,7 +20,9 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-#: per-segment cost of a length-aware unroll, in row-steps (one more ``nn.GRU`` call and its small tensors)
+from baselines.networks.gru import gru_sequence
+
+#: per-segment cost of a length-aware unroll, in row-steps (one more ``gru_sequence`` call and its small tensors)
 SEGMENT_OVERHEAD_ROW_STEPS = 128.0
 
 
@@ -88,7 +92,7 @@ class RNNAgent(nn.Module):
         self.input_dim = int(input_dim)
         self.hidden_size = int(hidden_size)
         self.fc1 = nn.Linear(self.input_dim, self.hidden_size)
-        # nn.GRU with one layer has exactly GRUCell's parameters (weight_ih, weight_hh, bias_ih, bias_hh)
+        # the parameters of a one-layer nn.GRU (= GRUCell's: weight_ih, weight_hh, bias_ih, bias_hh), run by gru_sequence and gru_cell
         self.rnn = nn.GRU(self.hidden_size, self.hidden_size, batch_first=True)
         self.layer_norm = nn.LayerNorm(self.hidden_size) if use_layer_norm else None
         self.fc2 = nn.Linear(self.hidden_size, int(n_outputs))
@@ -133,13 +137,13 @@ class RNNAgent(nn.Module):
     def _unroll_time_major(self, x: torch.Tensor, h: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
         """``x [T, M, in]`` -> ``(out [T, M, A], h [1, M, H])``.
 
-        The activations are kept time-major (contiguous ``[T, M, ·]``): ``nn.GRU`` works time-major
-        inside, and a batch-major input would reach its input projection as a transposed tensor,
-        which autograd then multiplies as a batched ``bmm`` instead of one ``addmm``.
+        The activations are kept time-major (contiguous ``[T, M, ·]``), the layout the recursion
+        steps through; the input projection of all steps is then one ``addmm``.
         """
         y = torch.relu(self.fc1(x))  # [T, M, H]
-        z, h = self.rnn(y.transpose(0, 1), h)  # batch-first views of time-major storage
-        return self._head(z.transpose(0, 1)), h
+        rnn = self.rnn
+        z = gru_sequence(y, None if h is None else h[0], rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+        return self._head(z), z[-1:]
 
     def _unroll_segments(self, x: torch.Tensor, order: np.ndarray, segments: list[tuple[int, int, int]]) -> torch.Tensor:
         """:meth:`unroll` over rows sorted by length, segment by segment, carrying the hidden state of the rows still running."""

@@ -1,0 +1,319 @@
+"""A one-layer GRU over whole sequences with a hand-written backward pass (backpropagation through time).
+
+Training unrolls the agent GRU over every stored index of a batch of episodes. ``nn.GRU`` on
+the CPU records each time step's gate arithmetic as separate autograd nodes, so its backward
+pass walks hundreds of small nodes and re-concatenates per-step tensors. Here the sequence is one
+autograd node: the forward pass writes the gates of every step into preallocated ``[T, M, ·]``
+buffers, and the backward pass runs the recursion once, leaving all weight gradients to three
+large matrix products after the loop.
+
+Gate order and equations are PyTorch's (``weight_ih = [W_ir; W_iz; W_in]``)::
+
+    r = σ(W_ir x + b_ir + W_hr h + b_hr)        z = σ(W_iz x + b_iz + W_hz h + b_hz)
+    n = tanh(W_in x + b_in + r ⊙ (W_hn h + b_hn))    h' = (1 - z) ⊙ n + z ⊙ h
+
+so :func:`gru_sequence` computes what ``nn.GRU`` with the same parameters computes.
+
+With numba installed (the ``fast`` extra), float32 CPU sequences run the gate arithmetic of each
+step in one compiled call (``exp`` by range reduction and a degree-6 polynomial, within
+3e-7 relative error; ``tanh`` through ``expm1`` so small arguments keep their relative accuracy);
+otherwise, and for other dtypes or devices, each step is a few in-place torch operations. Both
+paths agree with ``nn.GRU`` to float rounding (tested).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import numpy as np
+import torch
+
+try:  # numba is optional: pip install "depp-marl[fast]"
+    import numba
+except ImportError:  # pragma: no cover - exercised when the extra is missing
+    numba = None
+
+#: whether the compiled float32 step kernels are available
+COMPILED = numba is not None
+
+
+# ------------------------------------------------------------------ compiled float32 gate arithmetic
+_LOG2E = np.float32(1.0 / math.log(2.0))
+_LN2_HI = np.float32(0.693145751953125)  # ln 2 = hi + lo, hi with few mantissa bits so k·hi is exact
+_LN2_LO = np.float32(math.log(2.0) - 0.693145751953125)
+_ROUND = np.float32(1.5 * 2**23)  # adding and subtracting it rounds a float32 of magnitude < 2^22 to an integer
+_EXP_LO, _EXP_HI = np.float32(-87.0), np.float32(88.0)  # e^x stays a normal float32 inside
+_C2, _C3, _C4, _C5, _C6 = (np.float32(1.0 / math.factorial(k)) for k in range(2, 7))
+_ONE, _TWO = np.float32(1.0), np.float32(2.0)
+
+
+def _expm1_parts(x):
+    """``(2^k, q)`` with ``e^x = 2^k (1 + q)``, ``|r| <= ln2 / 2``, ``q = e^r - 1`` by its Taylor polynomial (degree 6)."""
+    x = _EXP_LO if x < _EXP_LO else (_EXP_HI if x > _EXP_HI else x)  # NaN passes through both tests
+    k = (x * _LOG2E + _ROUND) - _ROUND
+    r = (x - k * _LN2_HI) - k * _LN2_LO
+    q = r * (_ONE + r * (np.float32(0.5) + r * (_C3 + r * (_C4 + r * (_C5 + r * _C6)))))
+    scale = np.int32((np.int32(k) + np.int32(127)) << np.int32(23)).view(np.float32)
+    return scale, q
+
+
+def _exp(x):
+    scale, q = _expm1_parts(x)
+    return scale + scale * q
+
+
+def _sigmoid(x):
+    return _ONE / (_ONE + _exp(-x))
+
+
+def _tanh(x):
+    # tanh x = -m / (2 + m), m = e^{-2x} - 1 = 2^k q + (2^k - 1): no cancellation for small x
+    scale, q = _expm1_parts(-_TWO * x)
+    m = scale * q + (scale - _ONE)
+    return -m / (_TWO + m)
+
+
+def _forward_step_kernel(gi, gh, b_hh, h_prev, h_next, gates, ghn):
+    """One step for float32 rows, ``gh = W_hh h_prev [M, 3H]`` (without its bias ``b_hh [3H]``).
+
+    Writes ``h_next [M, H]``, ``gates = (r, z, n) [M, 3H]`` and ``ghn = W_hn h_prev + b_hn [M, H]``.
+
+    Each loop reads and writes different arrays (a row's values pass through ``tmp``): a loop that
+    reads one part of ``gates`` while writing another is not vectorised by the compiler.
+    """
+    M, H = h_prev.shape
+    tmp = np.empty(3 * H, dtype=np.float32)
+    for i in range(M):
+        a, b, g, c = gi[i], gh[i], gates[i], ghn[i]
+        for j in range(2 * H):
+            tmp[j] = _sigmoid(a[j] + (b[j] + b_hh[j]))
+        for j in range(H):
+            c[j] = b[2 * H + j] + b_hh[2 * H + j]
+        for j in range(H):
+            tmp[2 * H + j] = _tanh(a[2 * H + j] + tmp[j] * c[j])
+        for j in range(3 * H):
+            g[j] = tmp[j]
+        hp, hn = h_prev[i], h_next[i]
+        for j in range(H):
+            n = tmp[2 * H + j]
+            hn[j] = n + tmp[H + j] * (hp[j] - n)
+
+
+def _backward_step_kernel(d_rec, d_out, gates, ghn, h_prev, d_gi, d_gh, carry):
+    """Gradients of one step for float32 rows, ``d = d_rec + carry + d_out`` being ∂L/∂h_t.
+
+    ``d_rec`` and ``carry`` are the two paths from ``h_{t+1}`` (through ``W_hh`` and directly). Writes
+    ``d_gi = ∂L/∂(W_ih x + b_ih)`` and ``d_gh = ∂L/∂(W_hh h + b_hh)`` (``[M, 3H]``; they differ only in
+    the n block, ``d_gh_n = r ⊙ d_gi_n``) and replaces ``carry`` by ``d ⊙ z``, the direct path to ``h_{t-1}``.
+    """
+    M, H = h_prev.shape
+    for i in range(M):
+        dh_rec, dh_out, g, b, hp, dgi, dgh, c = d_rec[i], d_out[i], gates[i], ghn[i], h_prev[i], d_gi[i], d_gh[i], carry[i]
+        for j in range(H):
+            d = dh_rec[j] + c[j] + dh_out[j]
+            r, z, n = g[j], g[H + j], g[2 * H + j]
+            direct = d * z
+            c[j] = direct
+            dn = (d - direct) * (_ONE - n * n)
+            dz = d * (hp[j] - n) * z * (_ONE - z)
+            dr = dn * b[j] * r * (_ONE - r)
+            dgi[j] = dr
+            dgi[H + j] = dz
+            dgi[2 * H + j] = dn
+            dgh[j] = dr
+            dgh[H + j] = dz
+            dgh[2 * H + j] = dn * r
+
+
+if COMPILED:
+    # fused multiply-adds and reciprocals, no reassociation (the rounding of _expm1_parts needs the written order)
+    _FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp"})
+    _expm1_parts, _exp, _sigmoid, _tanh = (numba.njit(inline="always", **_FLAGS)(f) for f in (_expm1_parts, _exp, _sigmoid, _tanh))
+    _forward_step_compiled = numba.njit(**_FLAGS)(_forward_step_kernel)
+    _backward_step_compiled = numba.njit(**_FLAGS)(_backward_step_kernel)
+
+
+# ------------------------------------------------------------------ the recursion
+_scratch_buffers = threading.local()
+
+
+def _scratch(name: str, shape: tuple[int, ...], like: torch.Tensor) -> torch.Tensor:
+    """A reusable per-thread buffer for temporaries that never leave this module.
+
+    Fresh multi-megabyte buffers cost a page fault per 4 KiB on first touch (a large share of a
+    training step on a small VM); the temporaries of the recursion are therefore kept between calls.
+    """
+    cache = _scratch_buffers.__dict__
+    key = (name, like.dtype, like.device)
+    numel = math.prod(shape)
+    buf = cache.get(key)
+    if buf is None or buf.numel() < numel:
+        buf = cache[key] = torch.empty(numel, dtype=like.dtype, device=like.device)
+    return buf[:numel].view(shape)
+
+
+def _use_compiled(x: torch.Tensor) -> bool:
+    return COMPILED and x.dtype == torch.float32 and x.device.type == "cpu"
+
+
+def _forward_steps(
+    gi: torch.Tensor,
+    h: torch.Tensor,
+    w_hh_t: torch.Tensor,
+    b_hh: torch.Tensor,
+    out: torch.Tensor,
+    gates: torch.Tensor | None,
+    ghn: torch.Tensor | None,
+) -> None:
+    """The recursion over ``t``: ``gi [T, M, 3H]`` input projections, ``h [M, H]`` the initial state.
+
+    Writes ``out[t] = h_t``. With ``gates [T, M, 3H]`` / ``ghn [T, M, H]`` (training) it also keeps
+    ``(r, z, n)`` and ``W_hn h_{t-1} + b_hn`` of every step for the backward pass.
+    """
+    T, M, H3 = gi.shape
+    H = H3 // 3
+    gh = _scratch("gh", (M, H3), gi)
+    gate_step = _scratch("gate_step", (M, H3), gi) if gates is None else None
+    ghn_step = _scratch("ghn_step", (M, H), gi) if ghn is None else None
+    if _use_compiled(gi):
+        gi_np, out_np, gh_np = gi.numpy(), out.numpy(), gh.numpy()
+        gates_np = gate_step.numpy() if gates is None else gates.numpy()
+        ghn_np = ghn_step.numpy() if ghn is None else ghn.numpy()
+        h_np, b_np = h.detach().numpy(), b_hh.detach().numpy()
+        for t in range(T):
+            torch.mm(h, w_hh_t, out=gh)  # the bias is added in the kernel (addmm would first copy it into every row)
+            _forward_step_compiled(
+                gi_np[t], gh_np, b_np, h_np, out_np[t], gates_np if gates is None else gates_np[t], ghn_np if ghn is None else ghn_np[t]
+            )
+            h, h_np = out[t], out_np[t]
+        return
+    for t in range(T):
+        g = gate_step if gates is None else gates[t]
+        torch.addmm(b_hh, h, w_hh_t, out=gh)
+        rz, n = g[:, : 2 * H], g[:, 2 * H :]
+        torch.add(gi[t, :, : 2 * H], gh[:, : 2 * H], out=rz).sigmoid_()
+        torch.addcmul(gi[t, :, 2 * H :], g[:, :H], gh[:, 2 * H :], out=n).tanh_()
+        if ghn is not None:
+            ghn[t].copy_(gh[:, 2 * H :])
+        h_next = out[t]
+        torch.sub(h, n, out=h_next).mul_(g[:, H : 2 * H]).add_(n)  # n + z (h - n)
+        h = h_next
+
+
+def _backward_steps(
+    d_out: torch.Tensor, h0: torch.Tensor, w_hh: torch.Tensor, out: torch.Tensor, gates: torch.Tensor, ghn: torch.Tensor
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The recursion reversed: ``(d_gi [T, M, 3H], d_ghn [T, M, H], d_h0 [M, H])``.
+
+    ``d_gi`` is the gradient with respect to the input projections ``W_ih x + b_ih``; the gradient
+    with respect to the recurrent projections is the same in its r and z blocks and ``d_ghn`` in
+    its n block. ``d_gi`` and ``d_ghn`` are scratch buffers, valid until the next call.
+    """
+    T, M, H = out.shape
+    d_gi = _scratch("d_gi", (T, M, 3 * H), out)
+    d_ghn = _scratch("d_ghn", (T, M, H), out)
+    d_gh = _scratch("d_gh", (M, 3 * H), out)  # one step's ∂L/∂(W_hh h + b_hh)
+    carry = _scratch("carry", (M, H), out)  # ∂L/∂h_{t-1} through the direct path h_t = ... + z ⊙ h_{t-1}
+    d_h = torch.zeros(M, H, dtype=out.dtype, device=out.device)  # ∂L/∂h_t through h_{t+1}; finally ∂L/∂h_0
+    if _use_compiled(out):
+        carry.zero_()
+        arrays = [x.detach().numpy() for x in (d_out, h0, out, gates, ghn, d_gi, d_gh, d_h, carry)]
+        d_out_np, h0_np, out_np, gates_np, ghn_np, d_gi_np, d_gh_np, d_h_np, carry_np = arrays
+        d_ghn_np = d_ghn.numpy()
+        for t in range(T - 1, -1, -1):
+            h_prev = out_np[t - 1] if t > 0 else h0_np
+            _backward_step_compiled(d_h_np, d_out_np[t], gates_np[t], ghn_np[t], h_prev, d_gi_np[t], d_gh_np, carry_np)
+            d_ghn_np[t] = d_gh_np[:, 2 * H :]
+            torch.mm(d_gh, w_hh, out=d_h)  # the direct path (carry) joins in the next step's kernel
+        return d_gi, d_ghn, d_h.add_(carry)
+    d_total = _scratch("d_total", (M, H), out)
+    tmp = _scratch("tmp", (M, H), out)
+    for t in range(T - 1, -1, -1):
+        g = gates[t]
+        r, z, n = g[:, :H], g[:, H : 2 * H], g[:, 2 * H :]
+        h_prev = out[t - 1] if t > 0 else h0
+        dr, dz, dn = d_gi[t, :, :H], d_gi[t, :, H : 2 * H], d_gi[t, :, 2 * H :]
+        torch.add(d_h, d_out[t], out=d_total)
+        torch.mul(d_total, z, out=carry)
+        torch.sub(d_total, carry, out=dn)  # dn = d (1 - z) (1 - n²)
+        torch.addcmul(torch.ones_like(n), n, n, value=-1.0, out=tmp)
+        dn.mul_(tmp)
+        torch.sub(h_prev, n, out=dz).mul_(d_total)  # dz = d (h_prev - n) z (1 - z)
+        torch.addcmul(z, z, z, value=-1.0, out=tmp)
+        dz.mul_(tmp)
+        torch.mul(dn, ghn[t], out=dr)  # dr = dn (W_hn h + b_hn) r (1 - r)
+        torch.addcmul(r, r, r, value=-1.0, out=tmp)
+        dr.mul_(tmp)
+        torch.mul(dn, r, out=d_ghn[t])
+        d_gh[:, : 2 * H].copy_(d_gi[t, :, : 2 * H])
+        d_gh[:, 2 * H :].copy_(d_ghn[t])
+        torch.addmm(carry, d_gh, w_hh, out=d_h)
+    return d_gi, d_ghn, d_h
+
+
+class _GRUSequence(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, y, h0, w_ih, w_hh, b_ih, b_hh):  # noqa: D102 - see gru_sequence; ctx None: no gradients wanted
+        T, M, H = y.shape[0], y.shape[1], w_hh.shape[1]
+        gi = torch.addmm(b_ih, y.reshape(T * M, -1), w_ih.t(), out=_scratch("gi", (T * M, 3 * H), y)).view(T, M, 3 * H)
+        out = torch.empty(T, M, H, dtype=y.dtype, device=y.device)
+        gates = torch.empty(T, M, 3 * H, dtype=y.dtype, device=y.device) if ctx is not None else None
+        ghn = torch.empty(T, M, H, dtype=y.dtype, device=y.device) if ctx is not None else None
+        _forward_steps(gi, h0, w_hh.t(), b_hh, out, gates, ghn)
+        if ctx is not None:
+            ctx.save_for_backward(y, h0, w_ih, w_hh, out, gates, ghn)
+        return out
+
+    @staticmethod
+    def backward(ctx, d_out):  # noqa: D102 - the recursion of the module docstring, reversed
+        y, h0, w_ih, w_hh, out, gates, ghn = ctx.saved_tensors
+        T, M, H = out.shape
+        d_gi, d_ghn, d_h0 = _backward_steps(d_out.contiguous(), h0, w_hh, out, gates, ghn)
+        flat_gi, flat_ghn = d_gi.view(T * M, 3 * H), d_ghn.view(T * M, H)
+        need = ctx.needs_input_grad
+        d_y = torch.mm(flat_gi, w_ih).view(y.shape) if need[0] else None
+        d_w_ih = torch.mm(flat_gi.t(), y.reshape(T * M, -1)) if need[2] else None
+        d_w_hh = d_b_hh = None
+        if need[3]:  # Σ_t d_gh[t]ᵀ h_{t-1}, h_{-1} = h0
+            h_prev = torch.cat([h0.unsqueeze(0), out[:-1]]).view(T * M, H)
+            d_w_hh = torch.cat([torch.mm(flat_gi[:, : 2 * H].t(), h_prev), torch.mm(flat_ghn.t(), h_prev)])
+        if need[5]:
+            d_b_hh = torch.cat([flat_gi[:, : 2 * H].sum(0), flat_ghn.sum(0)])
+        d_b_ih = flat_gi.sum(0) if need[4] else None
+        return d_y, d_h0 if need[1] else None, d_w_ih, d_w_hh, d_b_ih, d_b_hh
+
+
+def gru_sequence(
+    y: torch.Tensor,
+    h0: torch.Tensor | None,
+    weight_ih: torch.Tensor,
+    weight_hh: torch.Tensor,
+    bias_ih: torch.Tensor,
+    bias_hh: torch.Tensor,
+) -> torch.Tensor:
+    """Hidden states ``[T, M, H]`` of a one-layer GRU over time-major inputs ``y [T, M, in]``.
+
+    Args:
+        y: inputs, time-major.
+        h0: ``[M, H]`` initial state (zeros when None).
+        weight_ih, weight_hh, bias_ih, bias_hh: ``nn.GRU``'s ``*_l0`` parameters (``[3H, in]``,
+            ``[3H, H]``, ``[3H]``, ``[3H]``).
+
+    Returns the same values as ``nn.GRU(in, H)(y, h0[None])[0]``; gradients flow to every argument.
+    """
+    if y.dim() != 3:
+        raise ValueError(f"gru_sequence: y must be [T, M, in], got shape {tuple(y.shape)}")
+    T, M = y.shape[0], y.shape[1]
+    H = weight_hh.shape[1]
+    if h0 is None:
+        h0 = y.new_zeros(M, H)
+    elif tuple(h0.shape) != (M, H):
+        raise ValueError(f"gru_sequence: h0 must be [M={M}, H={H}], got shape {tuple(h0.shape)}")
+    if T == 0:
+        return y.new_zeros(0, M, H)
+    args = (y.contiguous(), h0.contiguous(), weight_ih, weight_hh, bias_ih, bias_hh)
+    if torch.is_grad_enabled() and any(a.requires_grad for a in args):
+        return _GRUSequence.apply(*args)
+    with torch.no_grad():  # nothing to differentiate: no per-step buffers are kept
+        return _GRUSequence.forward(None, *args)

@@ -1,0 +1,153 @@
+"""The sequence GRU with the hand-written backward pass (baselines/networks/gru.py) against ``nn.GRU``."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from baselines.networks import gru
+from baselines.networks.agents import RNNAgent
+from baselines.networks.gru import gru_sequence
+
+
+def _reference_and_ours(T: int, M: int, I: int, H: int, dtype: torch.dtype, seed: int, with_h0: bool):
+    """Outputs and gradients (inputs, initial state, the four parameters) of nn.GRU and of gru_sequence."""
+    torch.manual_seed(seed)
+    rnn = torch.nn.GRU(I, H).to(dtype)
+    y = torch.randn(T, M, I, dtype=dtype, requires_grad=True)
+    h0 = torch.randn(M, H, dtype=dtype, requires_grad=True) if with_h0 else None
+    weights = torch.randn(T, M, H, dtype=dtype)  # a loss that weighs every output differently
+    wrt = [y, *([h0] if with_h0 else []), *rnn.parameters()]
+    ref, _ = rnn(y, None if h0 is None else h0[None])
+    ref_grads = torch.autograd.grad((ref * weights).sum(), wrt)
+    ours = gru_sequence(y, h0, rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+    our_grads = torch.autograd.grad((ours * weights).sum(), wrt)
+    return ref, ours, ref_grads, our_grads
+
+
+@pytest.mark.parametrize("T, M, I, H", [(7, 5, 4, 3), (1, 2, 3, 4), (12, 9, 6, 17)])
+@pytest.mark.parametrize("with_h0", [False, True])
+def test_float64_sequence_and_gradients_equal_nn_gru(T, M, I, H, with_h0):
+    ref, ours, ref_grads, our_grads = _reference_and_ours(T, M, I, H, torch.float64, seed=T + H, with_h0=with_h0)
+    assert ours.shape == (T, M, H)
+    torch.testing.assert_close(ours, ref, rtol=0, atol=1e-12)
+    for ours_g, ref_g in zip(our_grads, ref_grads):
+        torch.testing.assert_close(ours_g, ref_g, rtol=0, atol=1e-11)
+
+
+def test_gradcheck_in_float64():
+    torch.manual_seed(0)
+    T, M, I, H = 4, 3, 2, 3
+    args = [
+        torch.randn(T, M, I, dtype=torch.float64, requires_grad=True),
+        torch.randn(M, H, dtype=torch.float64, requires_grad=True),
+        torch.randn(3 * H, I, dtype=torch.float64, requires_grad=True),
+        torch.randn(3 * H, H, dtype=torch.float64, requires_grad=True),
+        torch.randn(3 * H, dtype=torch.float64, requires_grad=True),
+        torch.randn(3 * H, dtype=torch.float64, requires_grad=True),
+    ]
+    assert torch.autograd.gradcheck(gru_sequence, args)
+
+
+@pytest.mark.skipif(not gru.COMPILED, reason="numba (the 'fast' extra) is not installed")
+@pytest.mark.parametrize("T, M, I, H", [(51, 32, 16, 64), (9, 7, 5, 13)])
+@pytest.mark.parametrize("with_h0", [False, True])
+def test_float32_compiled_path_matches_nn_gru(T, M, I, H, with_h0):
+    ref, ours, ref_grads, our_grads = _reference_and_ours(T, M, I, H, torch.float32, seed=M, with_h0=with_h0)
+    torch.testing.assert_close(ours, ref, rtol=0, atol=2e-6)
+    for ours_g, ref_g in zip(our_grads, ref_grads):
+        scale = float(ref_g.abs().max())
+        torch.testing.assert_close(ours_g, ref_g, rtol=0, atol=2e-5 * max(1.0, scale))
+
+
+def test_float32_torch_path_matches_nn_gru(monkeypatch):
+    monkeypatch.setattr(gru, "COMPILED", False)  # the path taken without numba
+    ref, ours, ref_grads, our_grads = _reference_and_ours(10, 6, 5, 8, torch.float32, seed=3, with_h0=True)
+    torch.testing.assert_close(ours, ref, rtol=0, atol=2e-6)
+    for ours_g, ref_g in zip(our_grads, ref_grads):
+        torch.testing.assert_close(ours_g, ref_g, rtol=0, atol=2e-5 * max(1.0, float(ref_g.abs().max())))
+
+
+@pytest.mark.skipif(not gru.COMPILED, reason="numba (the 'fast' extra) is not installed")
+def test_compiled_exp_sigmoid_tanh_accuracy():
+    import numba
+
+    @numba.njit
+    def evaluate(x, e, s, t):
+        for i in range(x.size):
+            e[i] = gru._exp(x[i])
+            s[i] = gru._sigmoid(x[i])
+            t[i] = gru._tanh(x[i])
+
+    x = np.concatenate([np.linspace(-86.0, 87.0, 400_001), -np.logspace(-12, 1, 2001), np.logspace(-12, 1, 2001), [0.0]]).astype(np.float32)
+    e, s, t = np.empty_like(x), np.empty_like(x), np.empty_like(x)
+    evaluate(x, e, s, t)
+    xd = x.astype(np.float64)
+    assert np.max(np.abs(e - np.exp(xd)) / np.exp(xd)) < 4e-7
+    assert np.max(np.abs(s - 1.0 / (1.0 + np.exp(-xd)))) < 2e-7
+    assert np.max(np.abs(t - np.tanh(xd))) < 3e-7
+    small = (np.abs(xd) < 1e-3) & (xd != 0.0)  # tanh keeps its relative accuracy near 0 (no 1 - e^{-2x} cancellation)
+    assert np.max(np.abs(t[small] - np.tanh(xd[small])) / np.abs(np.tanh(xd[small]))) < 1e-6
+    assert t[x == 0.0][0] == 0.0
+    # saturation: finite, exact limits; NaN propagates (the non-finite loss check then stops training)
+    big = np.array([-1e4, -100.0, 100.0, 1e4, np.nan], dtype=np.float32)
+    e, s, t = np.empty_like(big), np.empty_like(big), np.empty_like(big)
+    evaluate(big, e, s, t)
+    assert s[2] == 1.0 and s[3] == 1.0 and 0.0 <= s[0] < 1e-37 and 0.0 <= s[1] < 1e-37
+    assert list(t[:4]) == [-1.0, -1.0, 1.0, 1.0]
+    assert np.isnan(e[4]) and np.isnan(s[4]) and np.isnan(t[4])
+
+
+def test_no_grad_call_equals_the_training_call_and_keeps_no_graph():
+    torch.manual_seed(1)
+    rnn = torch.nn.GRU(6, 8)
+    y = torch.randn(5, 4, 6)
+    params = (rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+    with_graph = gru_sequence(y, None, *params)
+    with torch.no_grad():
+        without = gru_sequence(y, None, *params)
+    assert with_graph.requires_grad and not without.requires_grad
+    assert torch.equal(with_graph.detach(), without)
+
+
+def test_agent_unroll_equals_its_step_loop_and_backward_matches_nn_gru():
+    """RNNAgent.unroll (gru_sequence inside) against stepping torch.gru_cell, values and parameter gradients."""
+    torch.manual_seed(2)
+    agent = RNNAgent(11, hidden_size=16, n_outputs=5)
+    x = torch.randn(6, 9, 11)  # [M, T, in]
+    seq = agent.unroll(x)
+    h = agent.init_hidden(6)
+    outs = []
+    for t in range(9):
+        q, h = agent.step(x[:, t], h)
+        outs.append(q)
+    stepped = torch.stack(outs, dim=1)
+    torch.testing.assert_close(seq, stepped, rtol=0, atol=2e-6)
+    g_seq = torch.autograd.grad(seq.square().sum(), list(agent.parameters()))
+    g_step = torch.autograd.grad(stepped.square().sum(), list(agent.parameters()))
+    for a, b in zip(g_seq, g_step):
+        torch.testing.assert_close(a, b, rtol=0, atol=2e-5 * max(1.0, float(b.abs().max())))
+
+
+def test_scratch_buffers_do_not_leak_between_interleaved_sequences():
+    """Two sequences of different sizes run forward, then both backward: each gets its own gradients."""
+    torch.manual_seed(4)
+    rnn = torch.nn.GRU(3, 5)
+    params = (rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+    y1 = torch.randn(8, 4, 3, requires_grad=True)
+    y2 = torch.randn(3, 7, 3, requires_grad=True)
+    o1 = gru_sequence(y1, None, *params)
+    o2 = gru_sequence(y2, None, *params)
+    (g1,) = torch.autograd.grad(o1.sum() + o2.sum(), [y1])
+    ref1, _ = rnn(y1)
+    (r1,) = torch.autograd.grad(ref1.sum(), [y1])
+    torch.testing.assert_close(g1, r1, rtol=0, atol=2e-6)
+
+
+def test_bad_input_shape_is_refused():
+    rnn = torch.nn.GRU(3, 5)
+    with pytest.raises(ValueError, match=r"y must be \[T, M, in\]"):
+        gru_sequence(torch.randn(4, 3), None, rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+    with pytest.raises(ValueError, match=r"h0 must be \[M=3, H=5\]"):
+        gru_sequence(torch.randn(2, 3, 3), torch.zeros(1, 3, 5), rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
