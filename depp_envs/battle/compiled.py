@@ -666,6 +666,8 @@ else:  # pragma: no cover
 
 
 def _split(kernel, native, n_battles: int, n_units: int, args: tuple) -> list:  # noqa: ANN001
+    if n_battles * n_units < THREADED_MIN_UNITS:  # small calls (training collection at B = 8): one direct call
+        return [kernel(*args, 0, n_battles)]
     return threads.run_kernel(kernel, native, n_battles, _min_battles(n_units) if AVAILABLE else n_battles + 1, *args)
 
 
