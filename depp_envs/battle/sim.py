@@ -137,6 +137,10 @@ class BattleSim:
         self.has_shield = self.shield_max > 0
         self.zerg_regen = T.zerg_regen[t].copy()
         self.has_energy = self.energy_max > 0
+        # per-map constants of P8, so a tick does not re-reduce them
+        self._any_shield, self._any_zerg_regen = bool(self.has_shield.any()), bool(self.zerg_regen.any())
+        self._any_energy = bool(self.has_energy.any())
+        self._energy_rate = T.energy_regen[t] / TICKS_PER_SECOND
         self.is_enemy = layout.is_enemy
         self.is_structure = self.mobility == STRUCTURE
         # ---- per-pair constants (U, U): [attacker, target]
@@ -735,17 +739,16 @@ class BattleSim:
     def _regenerate(self) -> None:
         """P8: Protoss shields after 160 ticks without a hit, Zerg HP, Medivac energy."""
         alive = self.alive
-        if self.has_shield.any():
+        if self._any_shield:
             regen = alive & self.has_shield & ((self.tick_count[:, None] - self.last_hit) >= SHIELD_REGEN_DELAY_TICKS)
             regen &= self.shield < self.shield_max
             if regen.any():
                 np.copyto(self.shield, np.minimum(self.shield + SHIELD_REGEN_PER_TICK, self.shield_max), where=regen)
-        if self.zerg_regen.any():
+        if self._any_zerg_regen:
             regen = alive & self.zerg_regen
             np.copyto(self.hp, np.minimum(self.hp + ZERG_REGEN_PER_TICK, self.hp_max), where=regen)
-        if self.has_energy.any():
-            rate = np.array([UNIT_TABLE.energy_regen[t] for t in self.type_ids]) / TICKS_PER_SECOND
-            np.copyto(self.energy, np.minimum(self.energy + rate, self.energy_max), where=alive & self.has_energy)
+        if self._any_energy:
+            np.copyto(self.energy, np.minimum(self.energy + self._energy_rate, self.energy_max), where=alive & self.has_energy)
 
     # ------------------------------------------------------------------ views
     @property
