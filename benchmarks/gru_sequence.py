@@ -23,6 +23,47 @@ import torch
 from baselines.networks import gru
 
 
+def segment_unroll(rounds: int, repeats: int) -> dict:
+    """``RNNAgent.unroll`` fwd + bwd on variable lengths with ``gru_sequence`` and with ``nn.GRU`` patched in."""
+    import numpy as np
+
+    from baselines.networks.agents import RNNAgent, plan_segments
+
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    lengths = torch.as_tensor(np.clip(rng.normal(28, 12, 384).round(), 5, 61).astype(np.int64))
+    agent = RNNAgent(42, 64, 9)
+    x = torch.randn(384, 61, 42)
+    ours = RNNAgent._unroll_time_major
+
+    def with_nn_gru(self, x, h):  # noqa: ANN001, ANN202 - the previous implementation
+        y = torch.relu(self.fc1(x))
+        z, h = self.rnn(y.transpose(0, 1), h)
+        return self._head(z.transpose(0, 1)), h
+
+    medians = {"gru_sequence": [], "nn.GRU": []}
+    try:
+        for _ in range(rounds):
+            for name, impl in (("gru_sequence", ours), ("nn.GRU", with_nn_gru)):
+                RNNAgent._unroll_time_major = impl
+                agent.unroll(x, lengths).square().sum().backward()
+                times = []
+                for _ in range(repeats):
+                    t0 = time.perf_counter()
+                    agent.unroll(x, lengths).square().sum().backward()
+                    times.append(time.perf_counter() - t0)
+                medians[name].append(statistics.median(times))
+    finally:
+        RNNAgent._unroll_time_major = ours
+    ratios = [b / a for a, b in zip(medians["gru_sequence"], medians["nn.GRU"])]
+    return {
+        "segments": len(plan_segments(np.sort(lengths.numpy())[::-1], 61)),
+        "ms_round_medians": {k: [round(1000 * v, 1) for v in vs] for k, vs in medians.items()},
+        "nn_gru_over_gru_sequence_median": round(statistics.median(ratios), 2),
+        "load_average_1min": os.getloadavg()[0],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rows", type=int, default=256)
@@ -31,8 +72,12 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--rounds", type=int, default=6)
     parser.add_argument("--repeats", type=int, default=10)
+    parser.add_argument("--segments", action="store_true", help="the length-aware agent unroll on Battle-3m-like lengths")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    if args.segments:
+        print(json.dumps(segment_unroll(args.rounds, args.repeats), indent=1))
+        return
     torch.manual_seed(0)
     T, M, H = args.steps, args.rows, args.hidden
     rnn = torch.nn.GRU(H, H)

@@ -1,6 +1,7 @@
 """QMIX training throughput: env-steps/s of collection + updates, their split, and one gradient step.
 
     python benchmarks/train_throughput.py [--env depp/Battle-3m-v0] [--iterations 40] [--threads 1]
+        [--skip-training | --collection-only | --env-batch-step]
 
 Settings: the paper's ``qmix`` preset (8 envs, batch 128 episodes, buffer 5000, GRU 64, TD(λ) 0.6).
 The buffer is first filled with 128 episodes (warm-up, not timed); then ``--iterations``
@@ -64,6 +65,50 @@ def training_throughput(env_id: str, iterations: int, seed: int = 0) -> dict:
         "collection_only_env_steps_per_s": steps / collect_s,
         "mean_episode_length": steps / max(1, iterations * 8),
     }
+
+
+def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: int = 0) -> dict:
+    """Env-steps/s of collection alone (8 episodes per iteration, the ``qmix`` preset's ε-greedy agents)."""
+    env = depp_envs.make_batched(env_id, 8, copy_outputs=False)
+    model = QMIX.from_preset("qmix", env=env, seed=seed)
+    model.learn(1)
+    model._setup_learn(0, None, reset_num_timesteps=False)
+    callback = model._init_callback(None)
+    for _ in range(5):  # warm-up
+        model._collect_and_store(callback)
+    rates = []
+    for _ in range(rounds):
+        t0, steps0 = time.perf_counter(), model.num_timesteps
+        for _ in range(iterations):
+            model._collect_and_store(callback)
+        rates.append((model.num_timesteps - steps0) / (time.perf_counter() - t0))
+    rounded = [round(r) for r in rates]
+    return {"env": env_id, "iterations_per_round": iterations, "env_steps_per_s_rounds": rounded, "best": max(rounded)}
+
+
+def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: int = 0) -> dict:
+    """``train()`` on one fixed batch of 128 episodes collected from ``env_id`` (real lengths and padding)."""
+    env = depp_envs.make_batched(env_id, 8, copy_outputs=False)
+    model = QMIX.from_preset("qmix", env=env, seed=seed)
+    model.learn(1)
+    model._setup_learn(0, None, reset_num_timesteps=False)
+    callback = model._init_callback(None)
+    while len(model.replay_buffer) < 2 * model.batch_size:
+        model._collect_and_store(callback)
+    batch = model.replay_buffer.sample(model.batch_size)
+    model.replay_buffer.sample = lambda k, b=batch: b
+    model.policy.set_training_mode(True)
+    for _ in range(3):
+        model.train()
+    medians = []
+    for _ in range(rounds):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            model.train()
+            times.append(time.perf_counter() - t0)
+        medians.append(round(1000 * statistics.median(times), 1))
+    return {"env": env_id, "mean_length": float(batch.lengths.float().mean()), "train_ms_round_medians": medians}
 
 
 def our_gradient_step(seed: int = 0):
@@ -234,9 +279,19 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--skip-training", action="store_true", help="time only the two gradient steps")
+    parser.add_argument("--collection-only", action="store_true", help="time only collection (5 rounds of --iterations)")
+    parser.add_argument("--env-batch-step", action="store_true", help="time only train() on a fixed batch collected from --env")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     load_before = os.getloadavg()[0]
+    if args.env_batch_step:
+        out = {"env_batch_step": env_batch_step_time(args.env), "load_average_1min": [load_before, os.getloadavg()[0]]}
+        print(json.dumps(out, indent=1))
+        return
+    if args.collection_only:
+        out = {"collection": collection_throughput(args.env, args.iterations), "load_average_1min": [load_before, os.getloadavg()[0]]}
+        print(json.dumps(out, indent=1))
+        return
     out = {
         "machine": f"{platform.processor() or platform.machine()}, {torch.get_num_threads()} torch thread(s), torch {torch.__version__}",
         "training": None if args.skip_training else training_throughput(args.env, args.iterations),
