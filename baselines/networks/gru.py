@@ -137,16 +137,22 @@ if COMPILED:
 # ------------------------------------------------------------------ the recursion
 _scratch_buffers = threading.local()
 
+#: temporaries larger than this (bytes) are allocated per call instead of kept between calls
+SCRATCH_CACHE_LIMIT = 64 * 2**20
+
 
 def _scratch(name: str, shape: tuple[int, ...], like: torch.Tensor) -> torch.Tensor:
     """A reusable per-thread buffer for temporaries that never leave this module.
 
-    Fresh multi-megabyte buffers cost a page fault per 4 KiB on first touch (a large share of a
-    training step on a small VM); the temporaries of the recursion are therefore kept between calls.
+    Fresh multi-megabyte buffers cost a page fault per 4 KiB on first touch; the temporaries of
+    the recursion are therefore kept between calls, up to :data:`SCRATCH_CACHE_LIMIT` bytes each
+    (bigger ones, e.g. 27-agent batches, are allocated per call so no large block stays held).
     """
+    numel = math.prod(shape)
+    if numel * like.element_size() > SCRATCH_CACHE_LIMIT:
+        return torch.empty(shape, dtype=like.dtype, device=like.device)
     cache = _scratch_buffers.__dict__
     key = (name, like.dtype, like.device)
-    numel = math.prod(shape)
     buf = cache.get(key)
     if buf is None or buf.numel() < numel:
         buf = cache[key] = torch.empty(numel, dtype=like.dtype, device=like.device)
