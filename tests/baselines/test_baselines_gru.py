@@ -7,7 +7,6 @@ import pytest
 import torch
 
 from baselines.networks import gru
-from baselines.networks.agents import RNNAgent
 from baselines.networks.gru import gru_sequence
 
 
@@ -109,25 +108,6 @@ def test_no_grad_call_equals_the_training_call_and_keeps_no_graph():
         without = gru_sequence(y, None, *params)
     assert with_graph.requires_grad and not without.requires_grad
     assert torch.equal(with_graph.detach(), without)
-
-
-def test_agent_unroll_equals_its_step_loop_and_backward_matches_nn_gru():
-    """RNNAgent.unroll (gru_sequence inside) against stepping torch.gru_cell, values and parameter gradients."""
-    torch.manual_seed(2)
-    agent = RNNAgent(11, hidden_size=16, n_outputs=5)
-    x = torch.randn(6, 9, 11)  # [M, T, in]
-    seq = agent.unroll(x)
-    h = agent.init_hidden(6)
-    outs = []
-    for t in range(9):
-        q, h = agent.step(x[:, t], h)
-        outs.append(q)
-    stepped = torch.stack(outs, dim=1)
-    torch.testing.assert_close(seq, stepped, rtol=0, atol=2e-6)
-    g_seq = torch.autograd.grad(seq.square().sum(), list(agent.parameters()))
-    g_step = torch.autograd.grad(stepped.square().sum(), list(agent.parameters()))
-    for a, b in zip(g_seq, g_step):
-        torch.testing.assert_close(a, b, rtol=0, atol=2e-5 * max(1.0, float(b.abs().max())))
 
 
 def test_scratch_buffers_do_not_leak_between_interleaved_sequences():

@@ -88,7 +88,13 @@ def test_agent_step_equals_unroll(cls):
     for t in range(7):
         out, h = agent.step(x[:, t], h)
         outs.append(out)
-    torch.testing.assert_close(torch.stack(outs, dim=1), seq, rtol=1e-5, atol=1e-5)
+    stepped = torch.stack(outs, dim=1)
+    torch.testing.assert_close(stepped, seq, rtol=1e-5, atol=1e-5)
+    # training unrolls (gru_sequence's hand-written backward for the GRU) give the step loop's gradients
+    g_seq = torch.autograd.grad(seq.square().sum(), list(agent.parameters()))
+    g_step = torch.autograd.grad(stepped.square().sum(), list(agent.parameters()))
+    for a, b in zip(g_seq, g_step):
+        torch.testing.assert_close(a, b, rtol=0, atol=2e-5 * max(1.0, float(b.abs().max())))
 
 
 def test_orthogonal_output_gain_and_zero_bias():
