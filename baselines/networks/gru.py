@@ -4,8 +4,8 @@ Training unrolls the agent GRU over every stored index of a batch of episodes. `
 the CPU records each time step's gate arithmetic as separate autograd nodes, so its backward
 pass walks hundreds of small nodes and re-concatenates per-step tensors. Here the sequence is one
 autograd node: the forward pass writes the gates of every step into preallocated ``[T, M, ·]``
-buffers, and the backward pass runs the recursion once, leaving all weight gradients to three
-large matrix products after the loop.
+buffers, and the backward pass runs the recursion once, leaving the input gradient and all
+weight gradients to a few large matrix products after the loop.
 
 Gate order and equations are PyTorch's (``weight_ih = [W_ir; W_iz; W_in]``)::
 
@@ -53,7 +53,7 @@ def _expm1_parts(x):
     x = _EXP_LO if x < _EXP_LO else (_EXP_HI if x > _EXP_HI else x)  # NaN passes through both tests
     k = (x * _LOG2E + _ROUND) - _ROUND
     r = (x - k * _LN2_HI) - k * _LN2_LO
-    q = r * (_ONE + r * (np.float32(0.5) + r * (_C3 + r * (_C4 + r * (_C5 + r * _C6)))))
+    q = r * (_ONE + r * (_C2 + r * (_C3 + r * (_C4 + r * (_C5 + r * _C6)))))
     scale = np.int32((np.int32(k) + np.int32(127)) << np.int32(23)).view(np.float32)
     return scale, q
 
@@ -84,6 +84,7 @@ def _forward_step_kernel(gi, gh, b_hh, h_prev, h_next, gates, ghn):
     """
     M, H = h_prev.shape
     tmp = np.empty(3 * H, dtype=np.float32)
+    pre_n = np.empty(H, dtype=np.float32)
     for i in range(M):
         a, b, g, c = gi[i], gh[i], gates[i], ghn[i]
         for j in range(2 * H):
@@ -91,7 +92,9 @@ def _forward_step_kernel(gi, gh, b_hh, h_prev, h_next, gates, ghn):
         for j in range(H):
             c[j] = b[2 * H + j] + b_hh[2 * H + j]
         for j in range(H):
-            tmp[2 * H + j] = _tanh(a[2 * H + j] + tmp[j] * c[j])
+            pre_n[j] = a[2 * H + j] + tmp[j] * c[j]
+        for j in range(H):
+            tmp[2 * H + j] = _tanh(pre_n[j])
         for j in range(3 * H):
             g[j] = tmp[j]
         hp, hn = h_prev[i], h_next[i]
