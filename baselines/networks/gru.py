@@ -15,8 +15,8 @@ Gate order and equations are PyTorch's (``weight_ih = [W_ir; W_iz; W_in]``)::
 so :func:`gru_sequence` computes what ``nn.GRU`` with the same parameters computes.
 
 With numba installed (the ``fast`` extra), float32 CPU sequences run the gate arithmetic of each
-step in one compiled call (``exp`` by range reduction and a degree-6 polynomial, within
-3e-7 relative error; ``tanh`` through ``expm1`` so small arguments keep their relative accuracy);
+step in one compiled call (``exp`` by range reduction and a degree-6 polynomial, tested to
+under 4e-7 relative error; ``tanh`` through ``expm1`` so small arguments keep their relative accuracy);
 otherwise, and for other dtypes or devices, each step is a few in-place torch operations. Both
 paths agree with ``nn.GRU`` to float rounding (tested).
 """
@@ -74,17 +74,16 @@ def _tanh(x):
     return -m / (_TWO + m)
 
 
-def _forward_step_kernel(gi, gh, b_hh, h_prev, h_next, gates, ghn):
+def _forward_step_kernel(gi, gh, b_hh, h_prev, h_next, gates, ghn, tmp, pre_n):
     """One step for float32 rows, ``gh = W_hh h_prev [M, 3H]`` (without its bias ``b_hh [3H]``).
 
     Writes ``h_next [M, H]``, ``gates = (r, z, n) [M, 3H]`` and ``ghn = W_hn h_prev + b_hn [M, H]``.
 
-    Each loop reads and writes different arrays (a row's values pass through ``tmp``): a loop that
-    reads one part of ``gates`` while writing another is not vectorised by the compiler.
+    Each loop reads and writes different arrays (a row's values pass through the caller's row
+    buffers ``tmp [3H]`` and ``pre_n [H]``): a loop that reads one part of ``gates`` while writing
+    another is not vectorised by the compiler.
     """
     M, H = h_prev.shape
-    tmp = np.empty(3 * H, dtype=np.float32)
-    pre_n = np.empty(H, dtype=np.float32)
     for i in range(M):
         a, b, g, c = gi[i], gh[i], gates[i], ghn[i]
         for j in range(2 * H):
@@ -190,10 +189,19 @@ def _forward_steps(
         gates_np = gate_step.numpy() if gates is None else gates.numpy()
         ghn_np = ghn_step.numpy() if ghn is None else ghn.numpy()
         h_np, b_np = h.detach().numpy(), b_hh.detach().numpy()
+        row_np, pre_np = _scratch("row", (H3,), gi).numpy(), _scratch("pre_n", (H,), gi).numpy()
         for t in range(T):
             torch.mm(h, w_hh_t, out=gh)  # the bias is added in the kernel (addmm would first copy it into every row)
             _forward_step_compiled(
-                gi_np[t], gh_np, b_np, h_np, out_np[t], gates_np if gates is None else gates_np[t], ghn_np if ghn is None else ghn_np[t]
+                gi_np[t],
+                gh_np,
+                b_np,
+                h_np,
+                out_np[t],
+                gates_np if gates is None else gates_np[t],
+                ghn_np if ghn is None else ghn_np[t],
+                row_np,
+                pre_np,
             )
             h, h_np = out[t], out_np[t]
         return
@@ -314,7 +322,12 @@ def gru_sequence(
     if y.dim() != 3:
         raise ValueError(f"gru_sequence: y must be [T, M, in], got shape {tuple(y.shape)}")
     T, M = y.shape[0], y.shape[1]
-    H = weight_hh.shape[1]
+    H = weight_hh.shape[-1]
+    expected = {"weight_ih": (3 * H, y.shape[2]), "weight_hh": (3 * H, H), "bias_ih": (3 * H,), "bias_hh": (3 * H,)}
+    for name, tensor in zip(expected, (weight_ih, weight_hh, bias_ih, bias_hh)):
+        if tuple(tensor.shape) != expected[name]:
+            want, got = list(expected[name]), list(tensor.shape)
+            raise ValueError(f"gru_sequence: {name} must have shape {want} for in={y.shape[2]}, H={H}, got {got}")
     if h0 is None:
         h0 = y.new_zeros(M, H)
     elif tuple(h0.shape) != (M, H):

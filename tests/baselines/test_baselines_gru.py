@@ -134,10 +134,19 @@ def test_bad_input_shape_is_refused():
 
 
 def test_sequences_above_the_scratch_limit_use_fresh_buffers_and_match(monkeypatch):
-    monkeypatch.setattr(gru, "SCRATCH_CACHE_LIMIT", 100)  # every temporary here (>= 5 x 7 floats) is bigger: none is kept
+    monkeypatch.setattr(gru, "SCRATCH_CACHE_LIMIT", 16)  # every temporary here (>= 7 floats) is bigger: none is kept
     monkeypatch.setattr(gru, "_scratch_buffers", __import__("threading").local())
     ref, ours, ref_grads, our_grads = _reference_and_ours(6, 5, 4, 7, torch.float32, seed=5, with_h0=True)
     assert not gru._scratch_buffers.__dict__  # nothing was kept
     torch.testing.assert_close(ours, ref, rtol=0, atol=2e-6)
     for ours_g, ref_g in zip(our_grads, ref_grads):
         torch.testing.assert_close(ours_g, ref_g, rtol=0, atol=2e-5 * max(1.0, float(ref_g.abs().max())))
+
+
+def test_mismatched_weight_shapes_are_refused_by_name():
+    rnn = torch.nn.GRU(3, 5)
+    y = torch.randn(2, 4, 3)
+    with pytest.raises(ValueError, match=r"weight_ih must have shape \[15, 3\] for in=3, H=5, got \[15, 4\]"):
+        gru_sequence(y, None, torch.randn(15, 4), rnn.weight_hh_l0, rnn.bias_ih_l0, rnn.bias_hh_l0)
+    with pytest.raises(ValueError, match=r"bias_hh must have shape \[15\]"):
+        gru_sequence(y, None, rnn.weight_ih_l0, rnn.weight_hh_l0, rnn.bias_ih_l0, torch.randn(12))
