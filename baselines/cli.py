@@ -108,6 +108,12 @@ def _print_envs(markdown: bool) -> None:
         print("  ".join(row[c].ljust(widths[c]) for c in columns[:-1]) + "  " + row["description"])
 
 
+_NO_RETAIN_HELP = (
+    "return freed memory to the system at once (glibc's default) instead of keeping it for the next "
+    "gradient step (fewer page faults; see baselines.common.memory)"
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``depp`` (sub-commands grow with the package)."""
     parser = argparse.ArgumentParser(prog="depp", description="depp-marl: cooperative MARL benchmarks and baselines")
@@ -133,6 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--device", default="auto")
     train.add_argument("--verbose", type=int, default=0)
     train.add_argument("--threads", type=int, default=1, help="torch CPU threads (1 is fastest for these small networks)")
+    train.add_argument("--no-retain-memory", action="store_true", help=_NO_RETAIN_HELP)
 
     ev = sub.add_parser("eval", help="evaluate a saved model greedily")
     ev.add_argument("checkpoint", help="a model .zip written by depp train or model.save")
@@ -174,6 +181,7 @@ def _add_experiment_parsers(sub) -> None:
     sw.add_argument("--out", default=None, help="sweep folder (default: runs/sweeps/<name>)")
     sw.add_argument("--ray-address", default=None, help="address of an existing Ray cluster (default: start a local instance)")
     sw.add_argument("--check", action="store_true", help="validate the file and list its trials without running them")
+    sw.add_argument("--no-retain-memory", action="store_true", help=_NO_RETAIN_HELP)
     pl = sub.add_parser("plot", help="learning curves (median over seeds, 25-75%% band) of run folders as PNG and SVG")
     pl.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run, trial or sweep folders (searched for results.json)")
     pl.add_argument("--out", default=None, help="folder for learning_curves.png/.svg and curves.json (default: the first RUN_DIR)")
@@ -203,7 +211,14 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.ray_address is not None and args.backend != "ray":
         raise SystemExit("depp: --ray-address needs --backend ray")
     try:
-        report = run_sweep(sweep, out=args.out, backend=args.backend, workers=args.workers, ray_address=args.ray_address)
+        report = run_sweep(
+            sweep,
+            out=args.out,
+            backend=args.backend,
+            workers=args.workers,
+            ray_address=args.ray_address,
+            retain_memory=not args.no_retain_memory,
+        )
     except ImportError as error:
         raise SystemExit(f"depp: {error}") from error
     if not report.ok:
@@ -263,9 +278,12 @@ def _train(args: argparse.Namespace) -> int:
     import torch
 
     from baselines.algos import algo_class
+    from baselines.common.memory import retain_freed_memory
     from baselines.experiments.trial import TrialSpec, resolve_preset, run_trial
 
     torch.set_num_threads(max(1, args.threads))
+    if not args.no_retain_memory:
+        retain_freed_memory()
     cls = algo_class(args.algo)
     try:
         _, preset_name, _ = resolve_preset(cls.algo_name, args.preset)

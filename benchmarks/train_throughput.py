@@ -1,7 +1,7 @@
 """QMIX training throughput: env-steps/s of collection + updates, their split, and one gradient step.
 
     python benchmarks/train_throughput.py [--env depp/Battle-3m-v0] [--iterations 40] [--threads 1]
-        [--skip-training | --collection-only | --env-batch-step]
+        [--skip-training | --collection-only | --env-batch-step] [--no-retain-memory]
 
 Settings: the paper's ``qmix`` preset (8 envs, batch 128 episodes, buffer 5000, GRU 64, TD(λ) 0.6).
 The buffer is first filled with 128 episodes (warm-up, not timed); then ``--iterations``
@@ -16,6 +16,9 @@ index, the TD(λ) recursion step by step, masked loss, clipping, Adam): the issu
 figure (about 120 ms on its 2-core machine) comes from that structure. The two take turns:
 ``--grad-rounds`` rounds of ``--grad-repeats`` calls each, and the median over rounds of the
 per-round ratio is the comparable figure on a shared machine.
+
+As ``depp train``, the process keeps freed memory for reuse
+(:func:`baselines.common.memory.retain_freed_memory`) unless ``--no-retain-memory``.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import torch
 import depp_envs
 from baselines.algos import QMIX
 from baselines.common.buffers import EpisodeData
+from baselines.common.memory import retain_freed_memory
 
 
 def training_throughput(env_id: str, iterations: int, seed: int = 0) -> dict:
@@ -281,11 +285,17 @@ def main() -> None:
     parser.add_argument("--skip-training", action="store_true", help="time only the two gradient steps")
     parser.add_argument("--collection-only", action="store_true", help="time only collection (5 rounds of --iterations)")
     parser.add_argument("--env-batch-step", action="store_true", help="time only train() on a fixed batch collected from --env")
+    parser.add_argument("--no-retain-memory", action="store_true", help="glibc's default malloc (as depp train --no-retain-memory)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    retained = False if args.no_retain_memory else retain_freed_memory()
     load_before = os.getloadavg()[0]
     if args.env_batch_step:
-        out = {"env_batch_step": env_batch_step_time(args.env), "load_average_1min": [load_before, os.getloadavg()[0]]}
+        out = {
+            "env_batch_step": env_batch_step_time(args.env),
+            "retain_freed_memory": retained,
+            "load_average_1min": [load_before, os.getloadavg()[0]],
+        }
         print(json.dumps(out, indent=1))
         return
     if args.collection_only:
@@ -294,6 +304,7 @@ def main() -> None:
         return
     out = {
         "machine": f"{platform.processor() or platform.machine()}, {torch.get_num_threads()} torch thread(s), torch {torch.__version__}",
+        "retain_freed_memory": retained,
         "training": None if args.skip_training else training_throughput(args.env, args.iterations),
     }
     ours, info = our_gradient_step()

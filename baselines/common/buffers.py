@@ -244,11 +244,16 @@ class MultiAgentEpisodeBuffer:
 
     # ------------------------------------------------------------------------------ sampling
     def sample(self, k: int) -> EpisodeBatch:
-        """``k`` distinct episodes drawn uniformly."""
+        """``k`` distinct episodes drawn uniformly, longest first (ties in slot order).
+
+        The order within a batch changes no loss (each sums over episodes); longest first lets a
+        length-aware unroll (:meth:`~baselines.networks.agents.RNNAgent.unroll`) use the batch rows
+        as they are, without sorting them and restoring the order afterwards.
+        """
         if k > self.size:
             raise ValueError(f"cannot sample {k} episodes from a buffer holding {self.size}")
-        idx = self.rng.choice(self.size, size=k, replace=False)
-        return self.gather(np.sort(idx))
+        idx = np.sort(self.rng.choice(self.size, size=k, replace=False))
+        return self.gather(idx[np.argsort(-self.lengths[idx].astype(np.int64), kind="stable")])
 
     def sample_latest(self, k: int) -> EpisodeBatch:
         """The ``k`` most recently inserted episodes, with wrap-around (oldest first)."""

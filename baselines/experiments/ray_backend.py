@@ -46,7 +46,15 @@ def tune_trial(config: dict[str, Any]) -> None:
     def report(row: dict[str, Any]) -> None:
         tune.report({**_clean(row), "depp_trial": trial_id, "final": False})
 
-    result = run_one(item["spec"], item["dir"], item["log"], trial_id, threads=max(1, int(item["threads"])), on_evaluation=report)
+    result = run_one(
+        item["spec"],
+        item["dir"],
+        item["log"],
+        trial_id,
+        threads=max(1, int(item["threads"])),
+        retain_memory=item.get("retain_memory", True),
+        on_evaluation=report,
+    )
     if result["status"] == "failed":
         raise RuntimeError(f"trial {trial_id} failed: {result['error']}\n{result.get('traceback', '')}")
     results = result["results"]
@@ -81,8 +89,12 @@ def run_with_ray(
     address: str | None,
     statuses: dict[str, str],
     echo: Callable[[str], None] = print,
+    retain_memory: bool = True,
 ) -> dict[str, str]:
-    """Run ``pending`` sweep trials as Tune trials; fills ``statuses``, returns ``{trial id: error}``."""
+    """Run ``pending`` sweep trials as Tune trials; fills ``statuses``, returns ``{trial id: error}``.
+
+    ``retain_memory``: each trial's worker keeps freed memory for reuse (:func:`run_one`).
+    """
     ray, tune = _require_ray()
     errors: dict[str, str] = {}
     if not pending:
@@ -105,6 +117,7 @@ def run_with_ray(
                 "log": str((folder / "trials.log").resolve()),
                 "tune_dir": str((folder / "ray_results" / sweep.name / t.trial_id).resolve()),
                 "threads": max(1, int(cpu)),
+                "retain_memory": bool(retain_memory),
             }
             for t in pending
         ]

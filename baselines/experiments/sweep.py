@@ -63,6 +63,7 @@ from typing import Any
 
 import yaml
 
+from baselines.common.memory import retain_freed_memory
 from baselines.experiments.trial import TrialSpec, finished_results, merge_params, resolve_preset, run_trial, write_atomic
 
 #: allowed top-level keys of a sweep file
@@ -475,11 +476,24 @@ def final_summary(results: dict[str, Any]) -> str:
     return text
 
 
-def run_one(spec_data: dict[str, Any], trial_dir: str, log_path: str, trial_id: str, threads: int = 1, **kwargs: Any) -> dict[str, Any]:
-    """Run one sweep trial (in a worker): log ``start`` / ``finish`` or ``fail``; returns ``{status, results | error}``."""
+def run_one(
+    spec_data: dict[str, Any],
+    trial_dir: str,
+    log_path: str,
+    trial_id: str,
+    threads: int = 1,
+    retain_memory: bool = True,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Run one sweep trial (in a worker): log ``start`` / ``finish`` or ``fail``; returns ``{status, results | error}``.
+
+    ``retain_memory``: apply :func:`~baselines.common.memory.retain_freed_memory` to the process first.
+    """
     import torch
 
     torch.set_num_threads(max(1, int(threads)))
+    if retain_memory:
+        retain_freed_memory()
     log_event(log_path, "start", trial_id)
     start = time.perf_counter()
     try:
@@ -542,6 +556,7 @@ def run_sweep(
     workers: int | None = None,
     ray_address: str | None = None,
     echo: Callable[[str], None] = print,
+    retain_memory: bool = True,
 ) -> SweepReport:
     """Run every unfinished trial of ``sweep`` (finished ones are skipped, interrupted ones resume).
 
@@ -552,6 +567,8 @@ def run_sweep(
         workers: parallel trials (default: the machine's CPUs for ``local``; Ray's resources for ``ray``).
         ray_address: an existing Ray cluster (``ray://host:10001`` or ``auto``); default: a local instance.
         echo: where progress lines go.
+        retain_memory: each trial's process keeps freed memory for reuse
+            (:func:`~baselines.common.memory.retain_freed_memory`; with one worker that is this process).
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
@@ -577,7 +594,9 @@ def run_sweep(
     if backend == "ray":
         from baselines.experiments.ray_backend import run_with_ray
 
-        errors = run_with_ray(sweep, pending, folder, workers=workers, address=ray_address, statuses=statuses, echo=echo)
+        errors = run_with_ray(
+            sweep, pending, folder, workers=workers, address=ray_address, statuses=statuses, echo=echo, retain_memory=retain_memory
+        )
         return SweepReport(folder, statuses, errors)
     errors: dict[str, str] = {}
     jobs = [(t, (t.spec.to_dict(), str(folder / "trials" / t.trial_id), str(log_path), t.trial_id)) for t in pending]
@@ -597,13 +616,13 @@ def run_sweep(
 
     if n_workers <= 1:
         for _, args in jobs:
-            record(run_one(*args))
+            record(run_one(*args, retain_memory=retain_memory))
     else:
         import multiprocessing as mp
 
         os.environ.setdefault("OMP_NUM_THREADS", "1")  # inherited by the workers: one thread each
         with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn"), initializer=_worker_init) as pool:
-            futures = {pool.submit(run_one, *args): trial.trial_id for trial, args in jobs}
+            futures = {pool.submit(run_one, *args, retain_memory=retain_memory): trial.trial_id for trial, args in jobs}
             try:
                 for future in as_completed(futures):
                     try:

@@ -152,15 +152,19 @@ class RNNAgent(nn.Module):
     def _unroll_segments(self, x: torch.Tensor, order: np.ndarray, segments: list[tuple[int, int, int]]) -> torch.Tensor:
         """:meth:`unroll` over rows sorted by length, segment by segment, carrying the hidden state of the rows still running."""
         M = x.shape[0]
-        order_t = torch.from_numpy(order).to(x.device)
-        xs = x.index_select(0, order_t).transpose(0, 1)  # [T, M, in], rows sorted
+        presorted = bool(np.all(order == np.arange(M)))  # rows already longest first (replay batches are sampled so)
+        order_t = None if presorted else torch.from_numpy(order).to(x.device)
+        xs = (x if presorted else x.index_select(0, order_t)).transpose(0, 1)  # [T, M, in], rows sorted
         pieces, h = [], None
         for start, end, rows in segments:
             out, h = self._unroll_time_major(xs[start:end, :rows], None if h is None else h[:, :rows])  # [end - start, rows, A]
             pieces.append(F.pad(out, (0, 0, 0, M - rows)) if rows < M else out)
+        out = torch.cat(pieces, dim=0).transpose(0, 1)
+        if presorted:
+            return out
         inverse = torch.empty_like(order_t)
         inverse[order_t] = torch.arange(M, device=x.device)
-        return torch.cat(pieces, dim=0).transpose(0, 1).index_select(0, inverse)
+        return out.index_select(0, inverse)
 
 
 class MLPAgent(nn.Module):

@@ -85,7 +85,8 @@ def test_sample_distinct_uniform():
     buf = make_buffer(capacity=4, dtype="float32")
     buf.add(episodes([1, 2, 3, 4], [True] * 4))
     batch = buf.sample(4)
-    assert sorted(batch.lengths.tolist()) == [1, 2, 3, 4]
+    assert batch.lengths.tolist() == [4, 3, 2, 1]  # all four, longest first
+    assert batch.state[:, 0, 0].tolist() == [3.0, 2.0, 1.0, 0.0]  # each episode's own rows moved with it
     with pytest.raises(ValueError, match="cannot sample 5"):
         buf.sample(5)
 

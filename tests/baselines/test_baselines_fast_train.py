@@ -166,10 +166,13 @@ def test_plan_segments_hand_cases():
 
 
 @pytest.mark.parametrize("layer_norm", [False, True])
-def test_length_aware_unroll_matches_full_unroll_on_valid_indices(layer_norm, monkeypatch):
+@pytest.mark.parametrize("presorted", [False, True], ids=["mixed-order", "longest-first"])
+def test_length_aware_unroll_matches_full_unroll_on_valid_indices(layer_norm, presorted, monkeypatch):
     torch.manual_seed(3)
     agent = RNNAgent(5, hidden_size=8, n_outputs=4, use_layer_norm=layer_norm)
     lengths = torch.tensor([3, 12, 1, 7, 12, 5, 2, 9])
+    if presorted:  # as replay batches come: rows used in place, no reordering
+        lengths = lengths.sort(descending=True).values
     x = torch.randn(8, 12, 5)
     valid = (torch.arange(12)[None, :] < lengths[:, None]).unsqueeze(-1).float()
     weights = torch.randn(8, 12, 4) * valid  # a loss that reads only valid indices
