@@ -11,8 +11,7 @@ sum over the step's calls is its **GEMM floor**: what the step would cost if it 
 its matrix products, each at its best isolated speed on this machine. A step can only beat it by
 doing fewer FLOPs. The machine's best rate on a large square product is printed next to it.
 
-The step's own time (median of ``--repeats`` calls) is measured in the same run, with the minor
-page faults and the kernel (system) time per step.
+The step's own time (median of ``--repeats`` calls) is measured in the same run.
 """
 
 from __future__ import annotations
@@ -21,7 +20,6 @@ import argparse
 import json
 import os
 import platform
-import resource
 import statistics
 import time
 from collections import Counter
@@ -97,10 +95,7 @@ def floor_report(name: str, step, repeats: int) -> dict:
         batch, m, k, n = dims
         flops += count * 2 * batch * m * k * n
         gemm_s += count * best_time(kind, dims, repeats)
-    before = resource.getrusage(resource.RUSAGE_SELF)
     measured = step_time(step, repeats)
-    after = resource.getrusage(resource.RUSAGE_SELF)
-    calls_timed = repeats + 3
     return {
         "step": name,
         "matrix_products": sum(calls.values()),
@@ -110,8 +105,6 @@ def floor_report(name: str, step, repeats: int) -> dict:
         "gemm_floor_gflop_per_s": round(flops / gemm_s / 1e9, 1),
         "step_ms_median": round(1000 * measured, 1),
         "step_over_floor": round(measured / gemm_s, 2),
-        "page_faults_per_step": round((after.ru_minflt - before.ru_minflt) / calls_timed),
-        "kernel_ms_per_step": round(1000 * (after.ru_stime - before.ru_stime) / calls_timed, 1),
     }
 
 

@@ -27,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import statistics
 import time
 
@@ -91,7 +92,10 @@ def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: i
 
 
 def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: int = 0) -> dict:
-    """``train()`` on one fixed batch of 128 episodes collected from ``env_id`` (real lengths and padding)."""
+    """``train()`` on one fixed batch of 128 episodes collected from ``env_id`` (real lengths and padding).
+
+    Also the minor page faults and the kernel (system) time per call, over the timed calls.
+    """
     env = depp_envs.make_batched(env_id, 8, copy_outputs=False)
     model = QMIX.from_preset("qmix", env=env, seed=seed)
     model.learn(1)
@@ -105,6 +109,7 @@ def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: in
     for _ in range(3):
         model.train()
     medians = []
+    before = resource.getrusage(resource.RUSAGE_SELF)
     for _ in range(rounds):
         times = []
         for _ in range(repeats):
@@ -112,7 +117,15 @@ def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: in
             model.train()
             times.append(time.perf_counter() - t0)
         medians.append(round(1000 * statistics.median(times), 1))
-    return {"env": env_id, "mean_length": float(batch.lengths.float().mean()), "train_ms_round_medians": medians}
+    after = resource.getrusage(resource.RUSAGE_SELF)
+    calls = rounds * repeats
+    return {
+        "env": env_id,
+        "mean_length": float(batch.lengths.float().mean()),
+        "train_ms_round_medians": medians,
+        "page_faults_per_step": round((after.ru_minflt - before.ru_minflt) / calls),
+        "kernel_ms_per_step": round(1000 * (after.ru_stime - before.ru_stime) / calls, 2),
+    }
 
 
 def our_gradient_step(seed: int = 0):
