@@ -108,24 +108,6 @@ def floor_report(name: str, step, repeats: int) -> dict:
     }
 
 
-def battle_step():
-    """Ours, ``train()`` on one fixed batch of 128 Battle-3m episodes (as ``--env-batch-step``)."""
-    import depp_envs
-    from baselines.algos import QMIX
-
-    env = depp_envs.make_batched("depp/Battle-3m-v0", 8, copy_outputs=False)
-    model = QMIX.from_preset("qmix", env=env, seed=0)
-    model.learn(1)
-    model._setup_learn(0, None, reset_num_timesteps=False)
-    callback = model._init_callback(None)
-    while len(model.replay_buffer) < 2 * model.batch_size:
-        model._collect_and_store(callback)
-    batch = model.replay_buffer.sample(model.batch_size)
-    model.replay_buffer.sample = lambda k, b=batch: b
-    model.policy.set_training_mode(True)
-    return model.train
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=2)
@@ -139,7 +121,7 @@ def main() -> None:
     ours, _ = tt.our_gradient_step()
     steps = {"ours, 128 x 51 x 2": ours, "reference, 128 x 51 x 2": tt.reference_gradient_step()}
     if args.battle:
-        steps["ours, Battle-3m batch"] = battle_step()
+        steps["ours, Battle-3m batch"] = tt.fixed_batch_step("depp/Battle-3m-v0")[0]
     out = {
         "machine": f"{platform.processor() or platform.machine()}, {torch.get_num_threads()} torch thread(s), torch {torch.__version__}",
         "retain_freed_memory": retained,

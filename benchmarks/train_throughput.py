@@ -91,11 +91,8 @@ def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: i
     return {"env": env_id, "iterations_per_round": iterations, "env_steps_per_s_rounds": rounded, "best": max(rounded)}
 
 
-def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: int = 0) -> dict:
-    """``train()`` on one fixed batch of 128 episodes collected from ``env_id`` (real lengths and padding).
-
-    Also the minor page faults and the kernel (system) time per call, over the timed calls.
-    """
+def fixed_batch_step(env_id: str, seed: int = 0):
+    """``(model.train, batch)``: the ``qmix`` preset's ``train()`` on one fixed batch of 128 episodes collected from ``env_id``."""
     env = depp_envs.make_batched(env_id, 8, copy_outputs=False)
     model = QMIX.from_preset("qmix", env=env, seed=seed)
     model.learn(1)
@@ -106,15 +103,24 @@ def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: in
     batch = model.replay_buffer.sample(model.batch_size)
     model.replay_buffer.sample = lambda k, b=batch: b
     model.policy.set_training_mode(True)
+    return model.train, batch
+
+
+def env_batch_step_time(env_id: str, rounds: int = 5, repeats: int = 6, seed: int = 0) -> dict:
+    """``train()`` on one fixed batch of 128 episodes collected from ``env_id`` (real lengths and padding).
+
+    Also the minor page faults and the kernel (system) time per call, over the timed calls.
+    """
+    train, batch = fixed_batch_step(env_id, seed)
     for _ in range(3):
-        model.train()
+        train()
     medians = []
     before = resource.getrusage(resource.RUSAGE_SELF)
     for _ in range(rounds):
         times = []
         for _ in range(repeats):
             t0 = time.perf_counter()
-            model.train()
+            train()
             times.append(time.perf_counter() - t0)
         medians.append(round(1000 * statistics.median(times), 1))
     after = resource.getrusage(resource.RUSAGE_SELF)
