@@ -1,7 +1,7 @@
 """QMIX training throughput: env-steps/s of collection + updates, their split, and one gradient step.
 
     python benchmarks/train_throughput.py [--env depp/Battle-3m-v0] [--iterations 40] [--threads 1]
-        [--skip-training | --collection-only | --env-batch-step] [--no-retain-memory]
+        [--skip-training | --collection-only [--compare-acting] | --env-batch-step] [--no-retain-memory]
 
 Settings: the paper's ``qmix`` preset (8 envs, batch 128 episodes, buffer 5000, GRU 64, TD(λ) 0.6).
 The buffer is first filled with 128 episodes (warm-up, not timed); then ``--iterations``
@@ -72,8 +72,12 @@ def training_throughput(env_id: str, iterations: int, seed: int = 0) -> dict:
     }
 
 
-def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: int = 0) -> dict:
-    """Env-steps/s of collection alone (8 episodes per iteration, the ``qmix`` preset's ε-greedy agents)."""
+def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: int = 0, compare_acting: bool = False) -> dict:
+    """Env-steps/s of collection alone (8 episodes per iteration, the ``qmix`` preset's ε-greedy agents).
+
+    ``compare_acting``: each round also collects with the policy's torch acting path
+    (``compiled_acting = False``) right after the compiled one, and reports both and their ratio.
+    """
     env = depp_envs.make_batched(env_id, 8, copy_outputs=False)
     model = QMIX.from_preset("qmix", env=env, seed=seed)
     model.learn(1)
@@ -81,14 +85,27 @@ def collection_throughput(env_id: str, iterations: int, rounds: int = 5, seed: i
     callback = model._init_callback(None)
     for _ in range(5):  # warm-up
         model._collect_and_store(callback)
-    rates = []
-    for _ in range(rounds):
+
+    def rate() -> float:
         t0, steps0 = time.perf_counter(), model.num_timesteps
         for _ in range(iterations):
             model._collect_and_store(callback)
-        rates.append((model.num_timesteps - steps0) / (time.perf_counter() - t0))
+        return (model.num_timesteps - steps0) / (time.perf_counter() - t0)
+
+    rates, torch_rates = [], []
+    for _ in range(rounds):
+        model.policy.compiled_acting = True
+        rates.append(rate())
+        if compare_acting:
+            model.policy.compiled_acting = False
+            torch_rates.append(rate())
+    model.policy.compiled_acting = True
     rounded = [round(r) for r in rates]
-    return {"env": env_id, "iterations_per_round": iterations, "env_steps_per_s_rounds": rounded, "best": max(rounded)}
+    out = {"env": env_id, "iterations_per_round": iterations, "env_steps_per_s_rounds": rounded, "best": max(rounded)}
+    if compare_acting:
+        out["torch_acting_env_steps_per_s_rounds"] = [round(r) for r in torch_rates]
+        out["compiled_over_torch_acting_per_round"] = [round(a / b, 2) for a, b in zip(rates, torch_rates)]
+    return out
 
 
 def fixed_batch_step(env_id: str, seed: int = 0):
@@ -305,6 +322,9 @@ def main() -> None:
     parser.add_argument("--collection-only", action="store_true", help="time only collection (5 rounds of --iterations)")
     parser.add_argument("--env-batch-step", action="store_true", help="time only train() on a fixed batch collected from --env")
     parser.add_argument("--no-retain-memory", action="store_true", help="glibc's default malloc (as depp train --no-retain-memory)")
+    parser.add_argument(
+        "--compare-acting", action="store_true", help="with --collection-only: alternate the compiled and the torch acting path"
+    )
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     retained = False if args.no_retain_memory else retain_freed_memory()
@@ -318,7 +338,8 @@ def main() -> None:
         print(json.dumps(out, indent=1))
         return
     if args.collection_only:
-        out = {"collection": collection_throughput(args.env, args.iterations), "load_average_1min": [load_before, os.getloadavg()[0]]}
+        collection = collection_throughput(args.env, args.iterations, compare_acting=args.compare_acting)
+        out = {"collection": collection, "load_average_1min": [load_before, os.getloadavg()[0]]}
         print(json.dumps(out, indent=1))
         return
     out = {

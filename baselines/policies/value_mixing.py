@@ -14,6 +14,7 @@ import torch
 from gymnasium import spaces
 
 from baselines.common.exploration import epsilon_greedy
+from baselines.networks import fast_act
 from baselines.networks.agents import build_agent
 from baselines.networks.mixers import CentralQMixer, build_mixer
 from baselines.policies.base import MultiAgentPolicy
@@ -29,6 +30,8 @@ class ValueMixingPolicy(MultiAgentPolicy):
     """
 
     default_agent = "rnn"
+    #: act through :mod:`baselines.networks.fast_act` where it applies (set False to use the torch path)
+    compiled_acting = True
 
     def __init__(
         self,
@@ -60,6 +63,10 @@ class ValueMixingPolicy(MultiAgentPolicy):
         opt_kwargs = dict(self.optimizer_kwargs)
         opt_kwargs.setdefault("foreach", True)  # multi-tensor update: same maths, fewer kernel launches
         self.optimizer = self.optimizer_class(self.trainable_parameters(), lr=lr_schedule(1), **opt_kwargs)
+
+    @property
+    def _fast_act(self) -> bool:
+        return self.compiled_acting and self.discrete_actions and fast_act.supports(self.agent)
 
     def _build_extra_networks(self) -> None:
         """Hook for subclasses: networks (and their targets) built before the optimiser sees the parameters."""
@@ -95,7 +102,16 @@ class ValueMixingPolicy(MultiAgentPolicy):
     def act(
         self, obs: np.ndarray, last_actions: np.ndarray, avail: np.ndarray, hidden: torch.Tensor, epsilon: float, deterministic: bool
     ) -> tuple[np.ndarray, torch.Tensor]:
-        """ε-greedy (or greedy) actions over available actions, one batched forward for all agents."""
+        """ε-greedy (or greedy) actions over available actions, one batched forward for all agents.
+
+        With numba, a float32 CPU ``RNNAgent`` without layer norm and discrete actions this is one
+        compiled call (:func:`baselines.networks.fast_act.act_step`, same computation and random draws).
+        """
+        if self._fast_act:
+            eps = 0.0 if deterministic else epsilon
+            return fast_act.act_step(
+                self.agent, obs, last_actions, avail, hidden, eps, self.n_actions, self.obs_last_action, self.obs_agent_id
+            )
         with torch.no_grad():
             dev = self.device
             obs_t = torch.as_tensor(obs, dtype=torch.float32, device=dev)
