@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 from baselines.networks import gru as _gru
+from baselines.networks.agents import RNNAgent
 from baselines.networks.gru import _sigmoid, _tanh  # the compiled versions when numba is present
 
 COMPILED = _gru.COMPILED
@@ -113,17 +114,25 @@ if COMPILED:
     _act_compiled = numba.njit(**_gru._FLAGS)(_act_kernel)
 
 
+#: (submodule, parameter) of what the kernel reads, in its argument order
+_PARAMETERS = (
+    ("fc1", "weight"),
+    ("fc1", "bias"),
+    ("rnn", "weight_ih_l0"),
+    ("rnn", "bias_ih_l0"),
+    ("rnn", "weight_hh_l0"),
+    ("rnn", "bias_hh_l0"),
+    ("fc2", "weight"),
+    ("fc2", "bias"),
+)
+
+
 def supports(agent: torch.nn.Module) -> bool:
     """Whether :func:`act_step` can run ``agent``: an ``RNNAgent`` without layer norm, float32 on the CPU, numba present."""
-    from baselines.networks.agents import RNNAgent
-
-    return (
-        COMPILED
-        and isinstance(agent, RNNAgent)
-        and agent.layer_norm is None
-        and agent.fc1.weight.dtype == torch.float32
-        and agent.fc1.weight.device.type == "cpu"
-    )
+    if not (COMPILED and isinstance(agent, RNNAgent) and agent.layer_norm is None):
+        return False
+    weight = agent._modules["fc1"]._parameters["weight"]  # plain dict lookups: this runs at every acting step
+    return weight.dtype == torch.float32 and weight.device.type == "cpu"
 
 
 _views: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # agent -> (data pointers, numpy views)
@@ -135,13 +144,9 @@ def _weights(agent: torch.nn.Module) -> tuple[np.ndarray, ...]:
     The views are kept while every parameter keeps its storage (in-place updates do; replacing a
     parameter or moving the module does not, and then new views are taken).
     """
-    rnn = agent.rnn
-    params = (
-        *(agent.fc1.weight, agent.fc1.bias),
-        *(rnn.weight_ih_l0, rnn.bias_ih_l0, rnn.weight_hh_l0, rnn.bias_hh_l0),
-        *(agent.fc2.weight, agent.fc2.bias),
-    )
-    key = tuple(p.data_ptr() for p in params)
+    modules = agent._modules
+    params = [modules[module]._parameters[name] for module, name in _PARAMETERS]
+    key = [p.data_ptr() for p in params]
     cached = _views.get(agent)
     if cached is None or cached[0] != key:
         cached = _views[agent] = (key, tuple(p.detach().numpy() for p in params))
