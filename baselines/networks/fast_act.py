@@ -98,6 +98,8 @@ def _act_kernel(  # noqa: D417 - the arguments are act_step's, laid out for the 
             for j in range(A):
                 if avail[e, n, j] and (best < 0 or q[j] > q[best]):
                     best = j
+            if best < 0:  # no action available: action 0, as the torch path's argmax over a fully masked row
+                best = 0
             if epsilon > zero and explore[i] < epsilon:
                 pick, top = -1, np.float32(-2.0)
                 for j in range(A):  # argmax of the scores, unavailable ones at -1
@@ -180,8 +182,10 @@ def act_step(
     expected_in = O + (n_actions if use_last_action else 0) + (N if use_agent_id else 0)
     if expected_in != agent.input_dim:
         raise ValueError(f"act_step: the inputs make {expected_in} features, the agent takes {agent.input_dim}")
+    if last.size and (last.min() < -1 or last.max() >= n_actions):
+        raise ValueError(f"act_step: last_actions must be in [-1, {n_actions - 1}] (-1: none), got values in [{last.min()}, {last.max()}]")
     eps = np.float32(epsilon)  # torch compares its float32 draws with ε rounded to float32
-    if eps > 0:
+    if epsilon > 0.0:  # draws exactly when epsilon_greedy draws
         scores = torch.rand(M, n_actions).numpy()
         explore = torch.rand(M).numpy()
     else:

@@ -118,3 +118,20 @@ def test_mismatched_hidden_state_is_a_clear_error():
     obs, last, avail, hidden = _inputs(policy, 2)
     with pytest.raises(ValueError, match="hidden must be"):
         policy.act(obs, last, avail, hidden[:-1], 0.0, True)
+
+
+def test_out_of_range_last_actions_are_a_clear_error():
+    policy = _policy()
+    obs, last, avail, hidden = _inputs(policy, 2)
+    last[0, 0] = policy.n_actions  # would index past the action block of fc1's weight
+    with pytest.raises(ValueError, match="last_actions must be in"):
+        policy.act(obs, last, avail, hidden, 0.0, True)
+
+
+def test_a_row_without_available_actions_gets_action_0_on_both_paths():
+    policy = _policy()
+    obs, last, avail, hidden = _inputs(policy, 4)
+    avail[2, 1] = False
+    (a_fast, _), (a_torch, _) = _both_paths(policy, obs, last, avail, hidden, 0.3)
+    np.testing.assert_array_equal(a_fast, a_torch)
+    assert a_fast[2, 1] == 0
