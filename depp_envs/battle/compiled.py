@@ -600,6 +600,62 @@ def _write_features(
             st[off] = np.float32(ts)
 
 
+def _deaths_and_regeneration(
+    alive: np.ndarray,
+    hp: np.ndarray,
+    shield: np.ndarray,
+    kind: np.ndarray,
+    target: np.ndarray,
+    energy: np.ndarray,
+    last_hit: np.ndarray,
+    tick_count: np.ndarray,
+    has_shield: np.ndarray,
+    shield_max: np.ndarray,
+    zerg_regen: np.ndarray,
+    hp_max: np.ndarray,
+    has_energy: np.ndarray,
+    energy_rate: np.ndarray,
+    energy_max: np.ndarray,
+    regen_shield: bool,
+    regen_zerg: bool,
+    regen_energy: bool,
+    shield_delay: int,
+    shield_rate: float,
+    zerg_rate: float,
+) -> None:
+    """P7 and P8 of ``BattleSim._deaths`` / ``_regenerate`` (maps without Banelings), the same
+    operations on the same values; per-unit constants are ``[U]``."""
+    B, U = alive.shape
+    any_dead = False
+    for b in range(B):
+        for u in range(U):
+            if alive[b, u] and hp[b, u] <= 0.0:
+                any_dead = True
+    if any_dead:  # as the numpy phase, orders on dead targets end only on a tick with a death
+        for b in range(B):
+            for u in range(U):
+                if alive[b, u] and hp[b, u] <= 0.0:
+                    alive[b, u] = False
+                    hp[b, u] = 0.0
+                    shield[b, u] = 0.0
+        for b in range(B):
+            for u in range(U):
+                k = kind[b, u]
+                if k in (_ATTACK, _HEAL) and not alive[b, target[b, u]]:
+                    kind[b, u] = _IDLE
+    for b in range(B):
+        t = tick_count[b]
+        for u in range(U):
+            if not alive[b, u]:
+                continue
+            if regen_shield and has_shield[u] and t - last_hit[b, u] >= shield_delay and shield[b, u] < shield_max[u]:
+                shield[b, u] = min(shield[b, u] + shield_rate, shield_max[u])
+            if regen_zerg and zerg_regen[u]:
+                hp[b, u] = min(hp[b, u] + zerg_rate, hp_max[u])
+            if regen_energy and has_energy[u]:
+                energy[b, u] = min(energy[b, u] + energy_rate[u], energy_max[u])
+
+
 #: a call is split over several threads (depp_envs.core.threads) from this many units in the
 #: battles it covers (battles x units per battle) on: below it the hand-off costs more than it saves
 THREADED_MIN_UNITS = 4096
@@ -631,6 +687,25 @@ if AVAILABLE:
     _move_rect_kernel = numba.njit(cache=True, nogil=True)(_move_rect)
     _write_features_kernel = numba.njit(cache=True, nogil=True)(_write_features)
     weapons_single = numba.njit(cache=True, nogil=True)(_weapons_single)
+
+    _deaths_regen_kernel = numba.njit(cache=True, nogil=True)(_deaths_and_regeneration)
+
+    @numba.njit(cache=True, nogil=True)
+    def _ticks_kernel(  # noqa: ANN202, D417
+        n_ticks, enemy_args, move_args, collide, collision_args, weapon_args, regen_args, tick_count
+    ):
+        """``n_ticks`` ticks P1-P8 of ``BattleSim.tick`` in one call, for :func:`ticks`."""
+        B = tick_count.shape[0]
+        for _ in range(n_ticks):
+            if enemy_args[0]:
+                _enemy_orders_kernel(*enemy_args[1:], 0, B)
+            _move_rect_kernel(*move_args, 0, B)
+            if collide:
+                _collision_kernel(*collision_args, 0, B)
+            weapons_single(*weapon_args)
+            _deaths_regen_kernel(*regen_args)
+            for b in range(B):
+                tick_count[b] += 1
 
     @numba.njit(cache=True, nogil=True, parallel=True)
     def _enemy_orders_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
@@ -689,3 +764,15 @@ def move_rect(*args) -> None:  # noqa: ANN002
 def write_features(*args) -> None:  # noqa: ANN002
     """:func:`_write_features` over the battles ``rows`` (argument 17)."""
     _split(_write_features_kernel, _write_features_threaded, args[17].shape[0], args[0].shape[1], args)
+
+
+def ticks(n_ticks: int, enemy_args: tuple, move_args: tuple, collide: bool, collision_args: tuple, weapon_args: tuple,
+          regen_args: tuple, tick_count: np.ndarray) -> None:  # fmt: skip
+    """``n_ticks`` whole ticks in one compiled call (``BattleSim.ticks``: small rectangular-map battles).
+
+    ``enemy_args`` starts with whether the enemy AI runs; each tuple holds the arguments of the
+    corresponding kernel above without the battle range; ``regen_args`` those of
+    :func:`_deaths_and_regeneration`. The phases run in ``BattleSim.tick``'s order with the kernels
+    it calls, so the trajectory is the same bit for bit (tested).
+    """
+    _ticks_kernel(n_ticks, enemy_args, move_args, collide, collision_args, weapon_args, regen_args, tick_count)

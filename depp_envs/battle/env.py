@@ -276,8 +276,7 @@ class BattleEnv(BatchedMultiAgentEnv):
         sim = self.sim
         nA = self.n_agents
         sim.issue_actions(actions, self.move_amount)
-        for _ in range(self.step_mul):
-            sim.tick()
+        sim.ticks(self.step_mul)
         self.last_action[...] = self._eye[actions]
         # ---- reward (§7.7)
         health = sim.hp + sim.shield

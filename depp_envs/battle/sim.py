@@ -360,7 +360,57 @@ class BattleSim:
             kind[b[ok], i[ok]] = ATTACK
             self.order_target[b[ok], i[ok]] = t[ok]
 
-    # ------------------------------------------------------------------ one tick
+    # ------------------------------------------------------------------ ticks
+    def ticks(self, n: int) -> None:
+        """Advance every battle by ``n`` ticks: :meth:`tick` ``n`` times, or one compiled call doing the same.
+
+        The compiled call (:func:`depp_envs.battle.compiled.ticks`) covers what runs through the
+        compiled phase kernels anyway on small batches: rectangular maps without healers, Banelings,
+        Colossi or the ``attack_colossi`` enemy order, below the threading threshold.
+        """
+        if not self._fused_ticks():
+            for _ in range(n):
+                self.tick()
+            return
+        if self._disp_x is None:
+            self._disp_x = np.empty((self.num_envs, self.n_units))
+            self._disp_y = np.empty((self.num_envs, self.n_units))
+        enemy = (
+            bool(self.layout.enemy_ai),
+            *(self.x, self.y, self.alive, self.order_kind, self.order_target, self.n_agents, self.can_target),
+            *(self.reach_base, self.radius, self.mobile, self.acquire_limit2, self.default_enemy_kind),
+        )
+        move = (
+            *(self.x, self.y, self.alive, self.order_kind, self.order_target, self.goal_x, self.goal_y),
+            *(self.mobile, self.reach_base, self.radius, self.step_length, self._move_rect, False),
+        )
+        collision = (
+            *(self.x, self.y, self.alive, self._candidate_r2, self._rsum2, self._rsum, self._push_weight),
+            *(self._degenerate_nx, self._degenerate_ny, self._disp_x, self._disp_y, self._move_rect, True),
+        )
+        weapons = (
+            *(self.x, self.y, self.alive, self.order_kind, self.order_target, self.cooldown, self.attack_count),
+            *(self.fired_target, self.hp, self.shield, self.last_hit, self.tick_count, self.episode_key, self.reach_base),
+            *(self.radius, self.cooldown_period, self.hits, self.raw_damage, self.armor, bool(self.cooldown_jitter)),
+        )
+        regen = (
+            *(self.alive, self.hp, self.shield, self.order_kind, self.order_target, self.energy, self.last_hit, self.tick_count),
+            *(self.has_shield, self.shield_max, self.zerg_regen, self.hp_max, self.has_energy, self._energy_rate, self.energy_max),
+            *(self._any_shield, self._any_zerg_regen, self._any_energy),
+            *(SHIELD_REGEN_DELAY_TICKS, SHIELD_REGEN_PER_TICK, ZERG_REGEN_PER_TICK),
+        )
+        compiled.ticks(int(n), enemy, move, bool(self.any_collision), collision, weapons, regen, self.tick_count)
+
+    def _fused_ticks(self) -> bool:
+        return (
+            self._use_numba
+            and self._move_rect is not None
+            and not self._special
+            and not self._has_heal
+            and (not self.layout.enemy_ai or self.layout.enemy_order_kind != "attack_colossi")
+            and self.num_envs * self.n_units < compiled.THREADED_MIN_UNITS
+        )
+
     def tick(self) -> None:
         """Advance every battle by one tick (phases P1-P8 of battle.md §6)."""
         if self.layout.enemy_ai:

@@ -132,6 +132,69 @@ def test_kernel_switch_between_steps_keeps_the_trajectory() -> None:
         _assert_same_step(a, b, ref, mixed, f"step {t} ({mixed.active_kernel})")
 
 
+@pytest.mark.parametrize(
+    ("map_name", "num_envs", "fused"),
+    [("3m", 8, True), ("2s3z", 8, True), ("27m_vs_30m", 8, True), ("3m", 700, False), ("MMM2", 8, False)]
+    + [("corridor", 8, False), ("so_many_baneling", 8, False), ("2c_vs_64zg", 8, False)],
+)
+def test_fused_ticks_cover_small_open_field_batches(map_name: str, num_envs: int, fused: bool) -> None:
+    """One compiled call per env step on rectangular maps without healers, Banelings or Colossi, below the
+    threading threshold; the others tick phase by phase (walls, healers, special weapons, big batches)."""
+    assert BattleEnv(map_name, num_envs=num_envs, kernel="numba").sim._fused_ticks() is fused
+    assert not BattleEnv(map_name, num_envs=num_envs, kernel="numpy").sim._fused_ticks()
+
+
+@pytest.mark.parametrize(("map_name", "num_envs"), [("3m", 8), ("2s3z", 8), ("3s_vs_5z", 4), ("27m_vs_30m", 2)])
+def test_fused_ticks_equal_the_tick_by_tick_kernels(map_name: str, num_envs: int) -> None:
+    """The fused tick loop against the same compiled phases called tick by tick: bitwise identical
+    (shield regeneration on 2s3z and 3s_vs_5z; auto-resets on 3m)."""
+    fused, stepwise = (BattleEnv(map_name, num_envs=num_envs, kernel="numba") for _ in range(2))
+    stepwise.sim._fused_ticks = lambda: False
+    assert fused.sim._fused_ticks()
+    a, b = fused.reset(seed=2), stepwise.reset(seed=2)
+    rng = np.random.default_rng(8)
+    for t in range(80):
+        actions = random_available(a.avail_actions, rng)
+        a, b = fused.step(actions), stepwise.step(actions)
+        _assert_same_step(b, a, stepwise, fused, f"{map_name} step {t}")
+
+
+@pytest.mark.parametrize("map_name", ["2c_vs_64zg", "MMM2", "3s_vs_5z"])
+def test_deaths_and_regeneration_kernel_equals_the_numpy_phases(map_name: str) -> None:
+    """P7 + P8 compiled against ``BattleSim._deaths`` and ``_regenerate`` on mid-battle states with forced
+    deaths: Zerg HP regeneration (2c_vs_64zg), Medivac energy (MMM2), Protoss shields (3s_vs_5z)."""
+    import copy
+
+    env = BattleEnv(map_name, num_envs=4, kernel="numpy")
+    step = env.reset(seed=4)
+    rng = np.random.default_rng(1)
+    for _ in range(12):
+        step = env.step(random_available(step.avail_actions, rng))
+    sim = env.sim
+    sim.hp[rng.random(sim.hp.shape) < 0.15] = 0.0  # deaths this tick, some of them order targets
+    sim.hp[sim.alive] = np.maximum(sim.hp[sim.alive] - 0.5, 0.0)  # room to regenerate
+    sim.shield[:] = np.minimum(sim.shield, sim.shield_max * 0.5)
+    sim.energy[:] = np.minimum(sim.energy, 10.0)
+    sim.last_hit[:, ::2] = sim.tick_count[:, None] - 200  # shields past the regeneration delay for half the units
+    ref, ours, before = sim, copy.deepcopy(sim), copy.deepcopy(sim)
+    assert ref.alive.any() and (ref.alive & (ref.hp <= 0.0)).any()
+    ref._deaths()
+    ref._regenerate()
+    from depp_envs.battle.units import SHIELD_REGEN_DELAY_TICKS, SHIELD_REGEN_PER_TICK, ZERG_REGEN_PER_TICK
+
+    compiled._deaths_regen_kernel(
+        *(ours.alive, ours.hp, ours.shield, ours.order_kind, ours.order_target, ours.energy, ours.last_hit, ours.tick_count),
+        *(ours.has_shield, ours.shield_max, ours.zerg_regen, ours.hp_max, ours.has_energy, ours._energy_rate, ours.energy_max),
+        *(ours._any_shield, ours._any_zerg_regen, ours._any_energy),
+        *(SHIELD_REGEN_DELAY_TICKS, SHIELD_REGEN_PER_TICK, ZERG_REGEN_PER_TICK),
+    )
+    for name in ("alive", "hp", "shield", "energy", "order_kind", "order_target"):
+        assert _same(getattr(ref, name), getattr(ours, name)), f"{map_name}: {name} differs"
+    regenerated = {"2c_vs_64zg": "hp", "MMM2": "energy", "3s_vs_5z": "shield"}[map_name]
+    assert (getattr(ours, regenerated) > getattr(before, regenerated)).any()  # the case under test happened
+    assert (before.alive & ~ours.alive).any()
+
+
 def test_two_overlapping_marines_pushed_apart_by_the_compiled_kernel() -> None:
     """§4.5 by hand: two Marines (radius 0.375) 0.25 apart on x overlap by 0.5; each moves 0.25 away."""
     env = BattleEnv("3m", num_envs=1, kernel="numba", spawn_jitter=0.0)
