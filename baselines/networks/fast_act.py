@@ -14,8 +14,8 @@ step. As torch operations that step is some twenty dispatches of tiny tensors (i
   draws them (scores ``[M, A]``, then the explore draws ``[M]``), so a seeded run takes the same
   actions on either path (up to float rounding of near-tied Q-values).
 
-The parameters are read in place at every call (the kernel takes its own transposed copies), so
-no update of the network can be missed.
+The parameters are read in place at every call (the kernel transposes them into buffers kept per
+agent), so no update of the network can be missed.
 """
 
 from __future__ import annotations
@@ -33,14 +33,39 @@ COMPILED = _gru.COMPILED
 
 
 def _act_kernel(  # noqa: D417 - the arguments are act_step's, laid out for the kernel
-    obs, last_actions, avail, h, w1, b1, wih, bih, whh, bhh, w2, b2, scores, explore, epsilon, action_rows, id_rows, actions_out, h_out
+    obs,
+    last_actions,
+    avail,
+    h,
+    w1,
+    b1,
+    wih,
+    bih,
+    whh,
+    bhh,
+    w2,
+    b2,
+    w1t,
+    wiht,
+    whht,
+    w2t,
+    scores,
+    explore,
+    epsilon,
+    action_rows,
+    id_rows,
+    actions_out,
+    h_out,
 ):
     """Rows ``i = e * N + n``; weights as the modules hold them (``[out, in]``); ``action_rows`` /
     ``id_rows``: first input column of those one-hot blocks (-1: absent)."""
     E, N, O = obs.shape
     H = h.shape[1]
     A = avail.shape[2]
-    w1t, wiht, whht, w2t = w1.T.copy(), wih.T.copy(), whh.T.copy(), w2.T.copy()  # [in, out]: rows the loops sweep
+    for src, dst in ((w1, w1t), (wih, wiht), (whh, whht), (w2, w2t)):  # this call's [in, out] copies: rows the loops sweep
+        for r in range(src.shape[0]):
+            for c in range(src.shape[1]):
+                dst[c, r] = src[r, c]
     y = np.empty(H, np.float32)
     gi = np.empty(3 * H, np.float32)
     gh = np.empty(3 * H, np.float32)
@@ -141,7 +166,8 @@ _views: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # agent -> (dat
 
 
 def _weights(agent: torch.nn.Module) -> tuple[np.ndarray, ...]:
-    """Zero-copy numpy views of the parameters: the kernel reads their current values at every call.
+    """Zero-copy numpy views of the parameters (the kernel reads their current values at every call),
+    then buffers for the four transposed weights the kernel fills at every call.
 
     The views are kept while every parameter keeps its storage (in-place updates do; replacing a
     parameter or moving the module does not, and then new views are taken).
@@ -151,7 +177,9 @@ def _weights(agent: torch.nn.Module) -> tuple[np.ndarray, ...]:
     key = [p.data_ptr() for p in params]
     cached = _views.get(agent)
     if cached is None or cached[0] != key:
-        cached = _views[agent] = (key, tuple(p.detach().numpy() for p in params))
+        views = tuple(p.detach().numpy() for p in params)
+        transposed = tuple(np.empty(views[k].shape[::-1], np.float32) for k in (0, 2, 4, 6))  # refilled at every call
+        cached = _views[agent] = (key, views + transposed)
     return cached[1]
 
 
