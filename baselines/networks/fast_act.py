@@ -202,7 +202,10 @@ def act_step(
     obs = np.ascontiguousarray(obs, dtype=np.float32)
     E, N, O = obs.shape
     last = np.ascontiguousarray(last_actions, dtype=np.int64).reshape(E, N)
-    avail = np.ascontiguousarray(avail, dtype=np.bool_).reshape(E, N, n_actions)
+    avail = np.ascontiguousarray(avail, dtype=np.bool_)
+    if avail.size != E * N * n_actions:
+        raise ValueError(f"act_step: avail must hold [{E}, {N}, {n_actions}] action masks, got shape {avail.shape}")
+    avail = avail.reshape(E, N, n_actions)
     M = E * N
     h = hidden.detach().contiguous().numpy()
     if h.shape != (M, agent.hidden_size):

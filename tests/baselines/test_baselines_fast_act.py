@@ -118,6 +118,8 @@ def test_mismatched_hidden_state_is_a_clear_error():
     obs, last, avail, hidden = _inputs(policy, 2)
     with pytest.raises(ValueError, match="hidden must be"):
         policy.act(obs, last, avail, hidden[:-1], 0.0, True)
+    with pytest.raises(ValueError, match="avail must hold"):
+        policy.act(obs, last, avail[:, :, :-1], hidden, 0.0, True)
 
 
 def test_out_of_range_last_actions_are_a_clear_error():
