@@ -395,6 +395,13 @@ def _eval(args: argparse.Namespace) -> int:
     from baselines.common.evaluation import evaluate
 
     torch.set_num_threads(1)
+    if args.render:
+        from depp_envs.core.render import check_display
+
+        try:
+            check_display()
+        except (RuntimeError, ImportError) as error:
+            raise _usage_error(f"--render: {error}; --record out.gif writes the episode to a file instead") from None
     if args.record is not None:
         from depp_envs.core.recording import check_video_path, require_video_dependencies
 

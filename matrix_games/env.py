@@ -47,7 +47,7 @@ class MatrixGame(BatchedMultiAgentEnv):
         copy_outputs: bool = True,
         render_mode: str | None = None,
     ) -> None:
-        limit = resolve_episode_limit(episode_limit, max_cycles, default=1)
+        limit = resolve_episode_limit(episode_limit, max_cycles, default=1, where=self.env_name)
         if payoff is None:
             raise ValueError("matrix_game: payoff is required (matrix_games/Custom-v0): pass payoff=[[...], ...], one axis per agent")
         self.payoff_table = as_payoff_table(payoff, k=k)

@@ -9,6 +9,8 @@ from itertools import product
 
 import numpy as np
 
+from depp_envs.core.checks import check_real, holds_bool
+
 #: Hu et al., Table 1: the non-monotonic game QMIX cannot represent.
 NON_MONOTONIC = [[12.0, -12.0, -12.0], [-12.0, 0.0, 0.0], [-12.0, 0.0, 0.0]]
 #: Hu et al.: the same game with -12 reshaped to -0.5 (their reward-shaping recommendation).
@@ -51,7 +53,7 @@ def as_payoff_table(payoff: str | list | np.ndarray, *, k: float | None = None) 
     if isinstance(payoff, str):
         name = payoff.lower()
         if name == "penalty":
-            return np.asarray(penalty_game(-100.0 if k is None else k), dtype=np.float64)
+            return np.asarray(penalty_game(-100.0 if k is None else check_real("payoff", "k", k)), dtype=np.float64)
         if name not in NAMED_PAYOFFS:
             raise ValueError(f"payoff: unknown name {payoff!r}; named payoffs: {sorted([*NAMED_PAYOFFS, 'penalty'])}")
         if k is not None:
@@ -60,9 +62,13 @@ def as_payoff_table(payoff: str | list | np.ndarray, *, k: float | None = None) 
     if k is not None:
         raise ValueError("payoff: k only applies to the 'penalty' game")
     try:
-        table = np.asarray(payoff, dtype=np.float64)
+        raw = np.asarray(payoff)
     except (ValueError, TypeError) as error:
         raise ValueError(f"payoff: must be a rectangular nested list of numbers ({error})") from error
+    if raw.dtype.kind not in "iuf" or holds_bool(payoff):
+        # bools (numpy reads [[True, 0], ...] as ints), strings, complex numbers and ragged or mixed lists
+        raise ValueError(f"payoff: entries must be real numbers (ints or floats), got {payoff!r}")
+    table = raw.astype(np.float64)
     if table.ndim < 2 or table.ndim > 4:
         raise ValueError(f"payoff: needs one axis per agent, 2 to 4 agents; got {table.ndim} axes (shape {table.shape})")
     if min(table.shape) < 2:

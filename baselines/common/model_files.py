@@ -78,7 +78,9 @@ def _pickled_entries(data: dict[str, Any]) -> list[str]:
     return sorted(name for name, value in data.items() if holds(value))
 
 
-def _check_finite(tensors: dict[str, Any], where: str) -> None:
+def check_finite(tensors: dict[str, Any], where: str) -> None:
+    """Refuse ``tensors`` (a nested dict / list of tensors) holding NaN or inf, naming the first such entry."""
+
     def walk(prefix: str, value: Any) -> None:
         if isinstance(value, torch.Tensor):
             if value.is_floating_point() and not bool(torch.isfinite(value).all()):
@@ -136,7 +138,7 @@ def read_model_file(
             trusted_data, params, variables = load_from_zip_file(
                 path, device=device, custom_objects=custom_objects, print_system_info=print_system_info
             )
-            _check_finite(params or {}, where)
+            check_finite(params or {}, where)
             return trusted_data, params, variables
         if pickled:
             raise ValueError(
@@ -162,7 +164,7 @@ def read_model_file(
                 params[name[: -len(".pth")]] = tensors
     if not params:
         raise ValueError(f"{where}: not a saved model (no parameters in the zip)")
-    _check_finite(params, where)
+    check_finite(params, where)
     if variables is not None:
-        _check_finite(variables, where)
+        check_finite(variables, where)
     return data, params, variables

@@ -2,7 +2,7 @@
 
 It owns what every decentralised policy of the library shares: the agent input
 ``x_t^i = [o_t^i, onehot(u_{t-1}^i), onehot(i)]`` (algorithms.md §2.1), the recurrent ``predict``
-contract of interfaces.md §10.5, and SB3's policy-only save/load through
+contract of interfaces.md §10.5, and the policy-only save/load (SB3's, without pickles) through
 ``_get_constructor_parameters``.
 
 With a continuous joint action space ``Box(n_agents, d)`` (RIIT only) the last action enters the
@@ -12,12 +12,21 @@ and ``predict``'s recurrent state carries ``a_prev`` as ``(E·N, d)`` floats.
 
 from __future__ import annotations
 
+import json
+import pickle
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
+
+from baselines.common.files import atomic_path
+from baselines.common.model_files import build_space, check_finite, describe_space
+
+#: marks a space described as plain data in a policy file's settings
+SPACE_KEY = "__space__"
 
 OPTIMIZERS: dict[str, type[torch.optim.Optimizer]] = {"adam": torch.optim.Adam, "rmsprop": torch.optim.RMSprop}
 
@@ -117,6 +126,61 @@ class MultiAgentPolicy(BasePolicy):
         )
         data.pop("normalize_images", None)
         return data
+
+    # ------------------------------------------------------------------------------ policy files
+    def save(self, path: str | Path) -> None:
+        """Save the policy alone: its weights and its constructor settings as JSON (no pickles).
+
+        The file is a ``torch.save`` dict of tensors and one JSON string, written atomically;
+        :meth:`load` reads it with ``torch.load(weights_only=True)``.
+        """
+        settings = {}
+        for name, value in self._get_constructor_parameters().items():
+            if name == "lr_schedule":
+                continue  # a policy alone is not trained; load gives it a constant schedule
+            settings[name] = {SPACE_KEY: describe_space(value)} if isinstance(value, spaces.Space) else value
+        try:
+            text = json.dumps({"policy_class": type(self).__name__, "settings": settings})
+        except TypeError as error:
+            raise ValueError(f"cannot save {type(self).__name__}: a constructor setting is not plain data ({error})") from error
+        with atomic_path(path) as tmp:
+            torch.save({"state_dict": self.state_dict(), "settings": text}, tmp)
+
+    @classmethod
+    def load(cls, path: str | Path, device: torch.device | str = "auto", trusted: bool = False) -> MultiAgentPolicy:  # type: ignore[override]
+        """Load a policy written by :meth:`save`, without running code from the file.
+
+        ``trusted=True`` also reads a file written by SB3's own ``BasePolicy.save`` (pickled
+        spaces and schedules), which unpickles it: only for files you trust.
+        """
+        from stable_baselines3.common.utils import get_device
+
+        device = get_device(device)
+        try:
+            saved = torch.load(path, map_location=device, weights_only=True)
+        except pickle.UnpicklingError as error:
+            if not trusted:
+                raise ValueError(
+                    f"{path}: the policy file holds pickled objects (written by SB3's BasePolicy.save or tampered with); "
+                    f"refused. Pass trusted=True to unpickle a file you trust ({str(error).splitlines()[0]})"
+                ) from None
+            saved = torch.load(path, map_location=device, weights_only=False)
+            policy = cls(**saved["data"])
+        else:
+            if not isinstance(saved, dict) or set(saved) != {"state_dict", "settings"}:
+                raise ValueError(f"{path}: not a depp-marl policy file (expected the weights and the settings)")
+            description = json.loads(saved["settings"])
+            if description.get("policy_class") != cls.__name__:
+                raise ValueError(f"{path}: the file holds a {description.get('policy_class')!r} policy, not a {cls.__name__}")
+            settings = {
+                name: build_space(value[SPACE_KEY]) if isinstance(value, dict) and SPACE_KEY in value else value
+                for name, value in description["settings"].items()
+            }
+            initial_lr = 0.0
+            policy = cls(**settings, lr_schedule=lambda _progress: initial_lr)
+        check_finite(saved["state_dict"], str(path))
+        policy.load_state_dict(saved["state_dict"])
+        return policy.to(device)
 
     # ------------------------------------------------------------------------------ agent inputs
     def initial_last_actions(self, rows: int) -> np.ndarray:

@@ -17,8 +17,11 @@ from depp_envs.battle.features import FeatureBuilder, FeatureFlags
 from depp_envs.battle.maps import BattleLayout, Scenario, compile_map, compile_scenario, custom_map, get_map
 from depp_envs.battle.sim import BattleSim
 from depp_envs.core.batched import BatchedMultiAgentEnv, resolve_episode_limit
+from depp_envs.core.checks import check_bool, check_choice, check_int, check_real, check_text
 
 POSITIVE_REWARD_MODES = ("abs", "clip")
+#: the difficulty levels SMAC accepts ("7", VeryHard, is its default)
+SMAC_DIFFICULTIES = ("1", "2", "3", "4", "5", "6", "7", "8", "9", "A")
 
 
 def agent_names(layout: BattleLayout) -> list[str]:
@@ -29,12 +32,6 @@ def agent_names(layout: BattleLayout) -> list[str]:
         names.append(f"{name}_{count}")
         last = name
     return names
-
-
-def _check_bool(name: str, value: Any) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be a bool, got {value!r}")
-    return bool(value)
 
 
 class BattleEnv(BatchedMultiAgentEnv):
@@ -132,20 +129,34 @@ class BattleEnv(BatchedMultiAgentEnv):
         copy_outputs: bool = True,
         render_mode: str | None = None,
     ) -> None:
+        where = self.env_name
+        check_choice(where, "positive_reward_mode", positive_reward_mode, POSITIVE_REWARD_MODES)
+        step_mul = check_int(where, "step_mul", step_mul, minimum=1)
+        move_amount = check_real(where, "move_amount", move_amount, above=0.0)
+        spawn_jitter = check_real(where, "spawn_jitter", spawn_jitter, minimum=0.0)
+        env_index_offset = check_int(where, "env_index_offset", env_index_offset, minimum=0)
+        rewards = {
+            "reward_death_value": check_real(where, "reward_death_value", reward_death_value),
+            "reward_win": check_real(where, "reward_win", reward_win),
+            "reward_defeat": check_real(where, "reward_defeat", reward_defeat),
+            "reward_negative_scale": check_real(where, "reward_negative_scale", reward_negative_scale, minimum=0.0),
+            # the scaled reward divides by max_reward / reward_scale_rate
+            "reward_scale_rate": check_real(where, "reward_scale_rate", reward_scale_rate, above=0.0),
+        }
+        # accepted for SMAC compatibility with no effect; still only the values SMAC itself accepts
+        check_choice(where, "difficulty", difficulty, SMAC_DIFFICULTIES)
+        check_text(where, "game_version", game_version, optional=True)
+        check_text(where, "replay_dir", replay_dir)
+        check_text(where, "replay_prefix", replay_prefix)
+        check_int(where, "window_size_x", window_size_x, minimum=1)
+        check_int(where, "window_size_y", window_size_y, minimum=1)
+        check_bool(where, "debug", debug)
+        check_bool(where, "heuristic_ai", heuristic_ai)
+        check_bool(where, "heuristic_rest", heuristic_rest)
         if heuristic_ai or heuristic_rest:
             raise NotImplementedError("heuristic_ai / heuristic_rest (SMAC's scripted ally controller) is not implemented")
-        if positive_reward_mode not in POSITIVE_REWARD_MODES:
-            raise ValueError(f"positive_reward_mode must be one of {POSITIVE_REWARD_MODES}, got {positive_reward_mode!r}")
-        if isinstance(step_mul, bool) or not isinstance(step_mul, (int, np.integer)) or step_mul < 1:
-            raise ValueError(f"step_mul must be a positive int, got {step_mul!r}")
-        if not isinstance(move_amount, (int, float, np.number)) or isinstance(move_amount, bool) or move_amount <= 0:
-            raise ValueError(f"move_amount must be a positive number, got {move_amount!r}")
-        if not isinstance(spawn_jitter, (int, float, np.number)) or isinstance(spawn_jitter, bool) or spawn_jitter < 0:
-            raise ValueError(f"spawn_jitter must be a non-negative number, got {spawn_jitter!r}")
-        if isinstance(env_index_offset, bool) or not isinstance(env_index_offset, (int, np.integer)) or env_index_offset < 0:
-            raise ValueError(f"env_index_offset must be a non-negative int, got {env_index_offset!r}")
         flags = {
-            k: _check_bool(k, v)
+            k: check_bool(where, k, v)
             for k, v in dict(
                 continuing_episode=continuing_episode,
                 obs_all_health=obs_all_health,
@@ -180,7 +191,7 @@ class BattleEnv(BatchedMultiAgentEnv):
             layout = compile_map(get_map(map_name), fix_type_bits=fix_type_bits, path_planning=path_planning)
         self.layout = layout
         self.map_name = layout.name
-        limit = resolve_episode_limit(episode_limit, max_cycles, default=layout.limit)
+        limit = resolve_episode_limit(episode_limit, max_cycles, default=layout.limit, where=self.env_name)
         self.feature_flags = FeatureFlags(
             obs_all_health=obs_all_health,
             obs_own_health=obs_own_health,
@@ -213,12 +224,12 @@ class BattleEnv(BatchedMultiAgentEnv):
         self.config = {"map_name": self.map_name, "step_mul": self.step_mul, "move_amount": move_amount, **flags}
         self.reward_sparse = reward_sparse
         self.reward_only_positive = reward_only_positive
-        self.reward_death_value = float(reward_death_value)
-        self.reward_win = float(reward_win)
-        self.reward_defeat = float(reward_defeat)
-        self.reward_negative_scale = float(reward_negative_scale)
+        self.reward_death_value = rewards["reward_death_value"]
+        self.reward_win = rewards["reward_win"]
+        self.reward_defeat = rewards["reward_defeat"]
+        self.reward_negative_scale = rewards["reward_negative_scale"]
         self.reward_scale = reward_scale
-        self.reward_scale_rate = float(reward_scale_rate)
+        self.reward_scale_rate = rewards["reward_scale_rate"]
         self.positive_reward_mode = positive_reward_mode
         self.continuing_episode = continuing_episode
         self.report_episode_limit = report_episode_limit
@@ -418,9 +429,9 @@ class StarCraft2Env:
         """Apply one action per agent; returns (reward, terminated, info) as SMAC does."""
         if self._last is None:
             raise RuntimeError("call reset() before step()")
-        arr = np.asarray([int(a) for a in np.asarray(actions).reshape(-1)], dtype=np.int64)
+        arr = self.core.as_action_array(actions).reshape(-1)  # the core refuses floats, bools and strings
         if arr.shape != (self.n_agents,):
-            raise ValueError(f"expected {self.n_agents} actions, got {arr.shape[0]}")
+            raise ValueError(f"battle: expected {self.n_agents} actions (one per agent), got {arr.shape[0]}")
         step = self.core.step(arr[None])
         self._last = step
         self._episode_steps += 1

@@ -18,6 +18,7 @@ import numpy as np
 
 from depp_envs.battle.terrain import MAP_SIZE, Terrain
 from depp_envs.battle.units import AIR, STRUCTURE, UNIT_TABLE
+from depp_envs.core.checks import is_integer, is_real
 
 # ---------------------------------------------------------------------------------------- map types
 
@@ -208,10 +209,24 @@ _CUSTOM_KEYS = {"name", "allies", "enemies", "limit", "terrain", "enemy_order", 
 _ORDER_KINDS = ("attack_move", "none", "random_point", "attack_colossi")
 
 
+#: the most units one side may have (SMAC's largest side is 2c_vs_64zg's 64 Zerglings)
+MAX_UNITS_PER_SIDE = 128
+
+
+def _is_pair_of_reals(value) -> bool:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    return isinstance(value, (list, tuple)) and len(value) == 2 and all(is_real(v) for v in value)
+
+
+def _check_mobile_ally(name: str, where: str) -> None:
+    # allies are agents; SMAC defines no agent features (cooldown normaliser, moves) for structures
+    if UNIT_TABLE.mobility[UNIT_TABLE.id_of(name)] == STRUCTURE:
+        raise ValueError(f"{where}: {name!r} is a static structure and can only be an enemy (allies are agents)")
+
+
 def _point(value, where: str) -> tuple[float, float]:
-    ok = isinstance(value, (list, tuple)) and len(value) == 2
-    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok:
+    if not _is_pair_of_reals(value):
         raise ValueError(f"custom map: {where} must be a point [x, y] of two numbers, got {value!r}")
     x, y = float(value[0]), float(value[1])
     if not (0.0 <= x < MAP_SIZE and 0.0 <= y < MAP_SIZE):
@@ -223,6 +238,7 @@ def _groups(value, side: str) -> tuple[Group, ...]:
     if not isinstance(value, (list, tuple)) or not value:
         raise ValueError(f"custom map: '{side}' must be a non-empty list of groups {{'point': [x, y], 'units': {{name: count}}}}")
     groups = []
+    total = 0
     for k, g in enumerate(value):
         where = f"{side}[{k}]"
         if not isinstance(g, dict) or set(g) != {"point", "units"}:
@@ -236,11 +252,19 @@ def _groups(value, side: str) -> tuple[Group, ...]:
             if not isinstance(item, (list, tuple)) or len(item) != 2:
                 raise ValueError(f"custom map: {where}['units'] entry {item!r} must be (unit name, count)")
             name, count = item
-            UNIT_TABLE.id_of(name)
-            if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-                raise ValueError(f"custom map: {where}: the count of {name!r} must be a positive int, got {count!r}")
-            parsed.append((str(name), int(count)))
+            if not isinstance(name, str):
+                raise ValueError(f"custom map: {where}['units']: unit names must be strings, got {name!r}")
+            if side == "allies":
+                _check_mobile_ally(name, f"custom map: {where}")
+            else:
+                UNIT_TABLE.id_of(name)
+            if not is_integer(count) or not 1 <= count <= MAX_UNITS_PER_SIDE:
+                raise ValueError(f"custom map: {where}: the count of {name!r} must be an int in [1, {MAX_UNITS_PER_SIDE}], got {count!r}")
+            total += int(count)
+            parsed.append((name, int(count)))
         groups.append(Group(_point(g["point"], f"{where}['point']"), tuple(parsed)))
+    if total > MAX_UNITS_PER_SIDE:
+        raise ValueError(f"custom map: '{side}' has {total} units; a side may have at most {MAX_UNITS_PER_SIDE}")
     return tuple(groups)
 
 
@@ -277,11 +301,18 @@ def custom_map(data) -> MapSpec:
     allies = _groups(data["allies"], "allies")
     enemies = _groups(data["enemies"], "enemies")
     limit = data["limit"]
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+    if not is_integer(limit) or limit < 1:
         raise ValueError(f"custom map: 'limit' must be a positive int (agent steps), got {limit!r}")
+    name = data.get("name", "custom")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"custom map: 'name' must be a non-empty string, got {name!r}")
     terrain = data.get("terrain", "open")
     if isinstance(terrain, (list, tuple)):
         terrain = list(terrain)
+        if not all(isinstance(row, str) for row in terrain):
+            raise ValueError(f"custom map: 'terrain' as a grid must be {MAP_SIZE} strings, got {terrain!r}")
+    elif not isinstance(terrain, str):
+        raise ValueError(f"custom map: 'terrain' must be a layout name or a grid of {MAP_SIZE} strings, got {terrain!r}")
     try:
         Terrain(terrain)
     except ValueError as exc:
@@ -297,8 +328,9 @@ def custom_map(data) -> MapSpec:
     span = (0.0, 0.0)
     if kind == "random_point":
         sp = order.get("span")
-        if not (isinstance(sp, (list, tuple)) and len(sp) == 2 and all(isinstance(v, (int, float)) for v in sp)):
-            raise ValueError(f"custom map: a random_point order needs 'span': [dx, dy], got {sp!r}")
+        ok = _is_pair_of_reals(sp) and all(math.isfinite(float(v)) and float(v) >= 0.0 for v in sp)
+        if not ok:
+            raise ValueError(f"custom map: a random_point order needs 'span': [dx, dy], two finite numbers >= 0, got {sp!r}")
         span = (float(sp[0]), float(sp[1]))
     names = [n for side in (allies, enemies) for g in side for n, _ in g.units]
     if kind == "attack_colossi" and not any(n == "colossus" for g in allies for n, _ in g.units):
@@ -316,7 +348,7 @@ def custom_map(data) -> MapSpec:
         if missing:
             raise ValueError(f"custom map: map_type {map_type!r} does not cover the unit types {missing}")
     return MapSpec(
-        name=str(data.get("name", "custom")),
+        name=name,
         allies=allies,
         enemies=enemies,
         limit=int(limit),
@@ -537,11 +569,18 @@ def compile_scenario(scenario: Scenario, *, fix_type_bits: bool = False, path_pl
     for k, unit in enumerate(scenario.units):
         if len(unit) != 4 or unit[1] not in ("ally", "enemy"):
             raise ValueError(f"scenario unit {k} must be (unit name, 'ally' | 'enemy', x, y), got {unit!r}")
-        UNIT_TABLE.id_of(unit[0])
+        if unit[1] == "ally":
+            _check_mobile_ally(unit[0], f"scenario unit {k}")
+        else:
+            UNIT_TABLE.id_of(unit[0])
     allies = [u for u in scenario.units if u[1] == "ally"]
     enemies = [u for u in scenario.units if u[1] == "enemy"]
     if not allies or not enemies:
         raise ValueError("a scenario needs at least one ally and one enemy unit")
+    if max(len(allies), len(enemies)) > MAX_UNITS_PER_SIDE:
+        raise ValueError(
+            f"a scenario side may have at most {MAX_UNITS_PER_SIDE} units, got {len(allies)} allies and {len(enemies)} enemies"
+        )
     units = allies + enemies
     terrain = Terrain(scenario.terrain, path_planning=path_planning)
     type_ids = np.array([UNIT_TABLE.id_of(u[0]) for u in units], dtype=np.int64)

@@ -27,6 +27,7 @@ from depp_envs.continuous_pp.physics import (
 from depp_envs.continuous_pp.prey import HeuristicPrey
 from depp_envs.continuous_pp.streams import block_for
 from depp_envs.core.batched import BatchedMultiAgentEnv, check_unknown_kwargs, resolve_episode_limit
+from depp_envs.core.checks import check_bool, check_int, check_real
 from depp_envs.core.random import CopyStreams
 
 #: scenario -> (predators, prey, landmarks), spec §1
@@ -55,9 +56,7 @@ _LAYOUT_KEYS = ("predators", "prey", "landmarks", "predator_velocities", "prey_v
 
 
 def _count(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"continuous_pp: {name} must be an int >= {minimum}, got {value!r}")
-    return int(value)
+    return check_int("continuous_pp", name, value, minimum=minimum)
 
 
 def catch_reward(distances: np.ndarray, axis: int | tuple[int, ...] | None = None) -> np.ndarray:
@@ -153,22 +152,18 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
             raise ValueError(f"continuous_pp: partial_obs must be True (only partial observability is supported), got {partial_obs!r}")
         if state_mode != "all":
             raise ValueError(f"continuous_pp: state_mode is accepted for compatibility and must be 'all', got {state_mode!r}")
-        if (
-            isinstance(agent_view_radius, bool)
-            or not isinstance(agent_view_radius, (int, float, np.integer, np.floating))
-            or not agent_view_radius >= 0
-        ):
-            raise ValueError(f"continuous_pp: agent_view_radius must be a number >= 0, got {agent_view_radius!r}")
-        limit = resolve_episode_limit(episode_limit, max_cycles, default=EPISODE_LIMIT)
+        view_radius = check_real(self.env_name, "agent_view_radius", agent_view_radius, minimum=0.0)
+        render_view_radius = check_bool(self.env_name, "render_view_radius", render_view_radius)
+        limit = resolve_episode_limit(episode_limit, max_cycles, default=EPISODE_LIMIT, where=self.env_name)
 
         self.scenario = scenario
         self.n_predators, self.n_prey, self.n_landmarks = N, M, L
         self.n_entities = N + M + L
-        self.agent_view_radius = float(agent_view_radius)
+        self.agent_view_radius = view_radius
         self.score_function = score_function
         self.prey_samples = S
         self.action_mode = action_mode
-        self.render_view_radius = bool(render_view_radius)
+        self.render_view_radius = render_view_radius
         A = N + M
         self._n_targets = L + A - 1  # relative-position entries per observation
         obs_dim = 4 + 2 * L + 2 * (A - 1) + 2 * M

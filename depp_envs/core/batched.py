@@ -24,6 +24,7 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
+from depp_envs.core.checks import check_bool, check_choice, check_int, holds_bool
 from depp_envs.core.random import CopyStreams, copy_seeds
 
 #: arrays up to this many elements are tested as Python lists in the per-step checks (cheaper than
@@ -62,18 +63,17 @@ class Step:
     info: dict[str, np.ndarray] = field(default_factory=dict)
 
 
-def resolve_episode_limit(episode_limit: int | None, max_cycles: int | None, default: int) -> int:
-    """Merge ``episode_limit`` and its PettingZoo alias ``max_cycles``; both given must agree."""
+def resolve_episode_limit(episode_limit: int | None, max_cycles: int | None, default: int, where: str = "") -> int:
+    """Merge ``episode_limit`` and its PettingZoo alias ``max_cycles``; both given must agree (``where``: the env name in errors)."""
     if episode_limit is not None and max_cycles is not None and episode_limit != max_cycles:
         raise ValueError(
-            f"episode_limit={episode_limit} and max_cycles={max_cycles} disagree; max_cycles is an alias of episode_limit, give one of them"
+            f"{where + ': ' if where else ''}episode_limit={episode_limit} and max_cycles={max_cycles} disagree; "
+            "max_cycles is an alias of episode_limit, give one of them"
         )
     value = episode_limit if episode_limit is not None else max_cycles
     if value is None:
         value = default
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"episode_limit must be a positive int, got {value!r}")
-    return int(value)
+    return check_int(where, "episode_limit", value, minimum=1)
 
 
 def check_unknown_kwargs(env_name: str, kwargs: dict[str, Any], allowed: list[str] | None = None) -> None:
@@ -126,10 +126,11 @@ class BatchedMultiAgentEnv(abc.ABC):
         clip_actions: bool = False,
         render_mode: str | None = None,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"{self.env_name}: num_envs must be a positive int, got {num_envs!r}")
-        if invalid_action not in INVALID_ACTION_MODES:
-            raise ValueError(f"{self.env_name}: invalid_action must be one of {INVALID_ACTION_MODES}, got {invalid_action!r}")
+        num_envs = check_int(self.env_name, "num_envs", num_envs, minimum=1)
+        autoreset = check_bool(self.env_name, "autoreset", autoreset)
+        copy_outputs = check_bool(self.env_name, "copy_outputs", copy_outputs)
+        clip_actions = check_bool(self.env_name, "clip_actions", clip_actions)
+        check_choice(self.env_name, "invalid_action", invalid_action, INVALID_ACTION_MODES)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"{self.env_name}: render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
@@ -293,14 +294,44 @@ class BatchedMultiAgentEnv(abc.ABC):
             return Step(self._obs.copy(), self._state.copy(), self._avail.copy(), reward, terminated, truncated, self._alive.copy(), info)
         return Step(self._obs, self._state, self._avail, reward, terminated, truncated, self._alive, info)
 
+    def action_out_of_range(self, action: int, agent: int, copy: int) -> ValueError:
+        """The error for a discrete action outside ``0..n_actions - 1`` (the adapters raise it too)."""
+        return ValueError(
+            f"{self.env_name}: action {action} of agent {self.possible_agents[agent]!r} (copy {copy}) "
+            f"is out of range; actions are 0..{self.n_actions - 1}"
+        )
+
+    def discrete_dtype_error(self, dtype: np.dtype) -> ValueError:
+        """The error for discrete actions that are not integers (bools, floats, strings, complex)."""
+        return ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {dtype}")
+
+    def continuous_dtype_error(self, dtype: np.dtype) -> ValueError:
+        """The error for continuous actions that are not real numbers (bools, strings, complex)."""
+        return ValueError(f"{self.env_name}: continuous actions must be real numbers (ints or floats), got dtype {dtype}")
+
+    def _refuse_discrete_dtype(self, arr: np.ndarray) -> None:
+        # Python ints beyond int64 arrive as an object array: report the first as out of range
+        if arr.dtype.kind == "O":
+            for (b, n), value in np.ndenumerate(arr):
+                if type(value) is int and not 0 <= value < self.n_actions:
+                    raise self.action_out_of_range(value, n, b)
+        raise self.discrete_dtype_error(arr.dtype)
+
+    def as_action_array(self, actions: Any) -> np.ndarray:
+        """``actions`` as an array; a list holding bools is refused (numpy would read True as 1)."""
+        arr = np.asarray(actions)
+        if not isinstance(actions, np.ndarray) and arr.dtype.kind in "iuf" and holds_bool(actions):
+            raise self.discrete_dtype_error(np.dtype(bool)) if self.discrete else self.continuous_dtype_error(np.dtype(bool))
+        return arr
+
     def _validate_actions(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
         B, N = self.num_envs, self.n_agents
-        arr = np.asarray(actions)
+        arr = actions if type(actions) is np.ndarray else self.as_action_array(actions)
         if self.discrete:
             if arr.shape != (B, N):
                 raise ValueError(f"{self.env_name}: actions must have shape (num_envs={B}, n_agents={N}), got {arr.shape}")
             if arr.dtype.kind not in "iu":
-                raise ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {arr.dtype}")
+                self._refuse_discrete_dtype(arr)
             arr = arr.astype(np.int64, copy=False)
             # one pass over the actions: negatives wrap to huge values as unsigned; small batches are
             # checked as Python lists, which costs less than a numpy reduction's call overhead
@@ -309,10 +340,7 @@ class BatchedMultiAgentEnv(abc.ABC):
             if top >= self.n_actions:
                 bad = (arr < 0) | (arr >= self.n_actions)
                 b, n = (int(i) for i in np.argwhere(bad)[0])
-                raise ValueError(
-                    f"{self.env_name}: action {int(arr[b, n])} of agent {self.possible_agents[n]!r} (copy {b}) "
-                    f"is out of range; actions are 0..{self.n_actions - 1}"
-                )
+                raise self.action_out_of_range(int(arr[b, n]), n, b)
             ok = self._avail.reshape(-1).take(self._avail_row_start + arr)
             if all(ok.ravel().tolist()) if arr.size <= _SMALL else ok.all():
                 return arr, self._none_invalid
@@ -331,7 +359,7 @@ class BatchedMultiAgentEnv(abc.ABC):
         if arr.shape != (B, N, *d):
             raise ValueError(f"{self.env_name}: actions must have shape {(B, N, *d)}, got {arr.shape}")
         if arr.dtype.kind not in "fiu":
-            raise ValueError(f"{self.env_name}: continuous actions must be numbers, got dtype {arr.dtype}")
+            raise self.continuous_dtype_error(arr.dtype)
         arr = arr.astype(np.float32, copy=False)
         if not np.all(np.isfinite(arr)):
             raise ValueError(f"{self.env_name}: continuous actions must be finite, got NaN or inf")

@@ -20,6 +20,7 @@ import numpy as np
 from gymnasium import spaces
 
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step
+from depp_envs.core.checks import is_integer
 from depp_envs.core.parallel import build_single_copy
 
 GYM_APIS = ("joint", "gymma")
@@ -65,6 +66,8 @@ class _SingleCopyGymEnv(gym.Env):
         self._window = None
 
     def _core_reset(self, seed: int | None, options: dict | None) -> Step:
+        if is_integer(seed):
+            seed = int(seed)  # Gymnasium's own seeding takes only Python ints; numpy ints work everywhere here
         super().reset(seed=seed)
         step = self.core.reset(seed=seed, options=options)
         self._last = step
@@ -114,7 +117,7 @@ class JointActionEnv(_SingleCopyGymEnv):
         return step.obs[0].copy(), self._info(step)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        arr = np.asarray(action)
+        arr = self.core.as_action_array(action)
         if self.core.discrete and arr.shape != (self.n_agents,):
             raise ValueError(f"{self.core.env_name}: joint action must have shape ({self.n_agents},), got {arr.shape}")
         step = self.core.step(arr[None])
@@ -167,9 +170,9 @@ class GymmaEnv(_SingleCopyGymEnv):
         return self._obs(step), self._info(step)
 
     def step(self, actions: Sequence[int]) -> tuple[tuple, float, bool, bool, dict]:
-        arr = np.asarray(list(actions) if not isinstance(actions, np.ndarray) else actions)
+        arr = self.core.as_action_array(actions)
         if arr.shape != (self.n_agents,):
-            raise ValueError(f"{self.core.env_name}: expected {self.n_agents} actions, got shape {arr.shape}")
+            raise ValueError(f"{self.core.env_name}: expected {self.n_agents} actions (one per agent), got {actions!r}")
         step = self.core.step(arr.astype(np.int64, copy=False)[None] if arr.dtype.kind in "iu" else arr[None])
         self._last = step
         if self.render_mode == "human":

@@ -87,7 +87,7 @@ class JointActionVectorEnv(VectorEnv):
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every copy with ``actions`` of the batched action space's shape (same-step autoreset)."""
         core = self.core
-        arr = np.asarray(actions)
+        arr = core.as_action_array(actions)
         expected = self.action_space.shape
         if arr.shape != expected:
             raise ValueError(f"{core.env_name}: actions must have shape {expected}, got {arr.shape}")

@@ -150,16 +150,25 @@ class ParallelEnvAdapter(ParallelEnv):
             raise ValueError(f"{self.core.env_name}: no action given for live agent(s) {missing}")
         core = self.core
         index = self._index
+        if len(actions) != len(self.agents):  # actions for dead agents are ignored, unknown names are not
+            unknown = [a for a in actions if a not in index]
+            if unknown:
+                raise ValueError(f"{core.env_name}: actions given for unknown agent(s) {unknown}; agents: {self.possible_agents}")
         if core.discrete:
             joint = self._last.avail_actions[0].argmax(axis=-1)  # dead agents: their no-op
+            n_actions = core.n_actions
             for agent in self.agents:
                 value = actions[agent]
-                joint[index[agent]] = value if type(value) is int else _as_discrete_action(core.env_name, agent, value)
+                # plain in-range ints skip the array round trip
+                fast = type(value) is int and 0 <= value < n_actions
+                joint[index[agent]] = value if fast else _as_discrete_action(core, index[agent], value)
             joint = joint[None]
         else:
             joint = np.zeros((1, core.n_agents, *core.action_space.shape), dtype=np.float32)
             for agent in self.agents:
-                value = np.asarray(actions[agent], dtype=np.float32)
+                value = core.as_action_array(actions[agent])
+                if value.dtype.kind not in "fiu":
+                    raise core.continuous_dtype_error(value.dtype)
                 if value.shape != core.action_space.shape:
                     raise ValueError(
                         f"{core.env_name}: action of agent {agent!r} must have shape {core.action_space.shape}, got {value.shape}"
@@ -236,13 +245,21 @@ class ParallelEnvAdapter(ParallelEnv):
         return [(a, index[a]) for a in agents]
 
 
-def _as_discrete_action(env_name: str, agent: str, value: Any) -> int:
-    if type(value) is int:  # the common case, without an array round trip
+def _as_discrete_action(core: BatchedMultiAgentEnv, agent: int, value: Any) -> int:
+    """One agent's discrete action as an int in range, refused as the core refuses a batch."""
+    if type(value) is int:
+        if not 0 <= value < core.n_actions:
+            raise core.action_out_of_range(value, agent, 0)
         return value
     arr = np.asarray(value)
-    if arr.shape != () or arr.dtype.kind not in "iu":
-        raise ValueError(f"{env_name}: action of agent {agent!r} must be an integer scalar, got {value!r}")
-    return int(arr)
+    if arr.shape != ():
+        raise ValueError(f"{core.env_name}: action of agent {core.possible_agents[agent]!r} must be an integer scalar, got {value!r}")
+    if arr.dtype.kind not in "iu":
+        raise core.discrete_dtype_error(arr.dtype)
+    action = int(arr)
+    if not 0 <= action < core.n_actions:
+        raise core.action_out_of_range(action, agent, 0)
+    return action
 
 
 def make_env_functions(

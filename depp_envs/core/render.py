@@ -46,6 +46,30 @@ def draw_text(surface: Any, text: str, center: tuple[float, float], size: int = 
     surface.blit(image, image.get_rect(center=(int(center[0]), int(center[1]))))
 
 
+#: SDL video drivers that draw into memory, not on a screen
+HEADLESS_DRIVERS = ("offscreen", "dummy")
+
+
+def check_display() -> None:
+    """Raise ``RuntimeError`` unless pygame can open a window on a screen.
+
+    Without a display SDL falls back to a driver that draws into memory, so a "human" window would
+    show nothing; that is refused, unless ``SDL_VIDEODRIVER`` names such a driver on purpose.
+    """
+    pygame = import_pygame()
+    try:
+        pygame.display.init()
+        driver = pygame.display.get_driver()
+    except pygame.error as error:
+        raise RuntimeError(f"render_mode='human' needs a display, and pygame could not open one ({error})") from None
+    if driver in HEADLESS_DRIVERS and os.environ.get("SDL_VIDEODRIVER") != driver:
+        pygame.display.quit()
+        raise RuntimeError(
+            f"render_mode='human' needs a display, and there is none (pygame's video driver is {driver!r}); "
+            "use render_mode='rgb_array', or record the episode to a file"
+        )
+
+
 class HumanWindow:
     """A lazily created pygame window showing ``H x W x 3`` frames at ``fps``."""
 
@@ -59,7 +83,7 @@ class HumanWindow:
         pygame = import_pygame()
         height, width = frame.shape[:2]
         if self._screen is None:
-            pygame.display.init()
+            check_display()
             pygame.display.set_caption(self.title)
             self._screen = pygame.display.set_mode((width, height))
             self._clock = pygame.time.Clock()

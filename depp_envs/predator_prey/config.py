@@ -8,11 +8,12 @@ verbatim without silently changing the game.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from depp_envs.core.checks import check_bool, check_int, check_real
 
 #: supported keys and their defaults (discrete_pp.md §10)
 DEFAULTS: dict[str, Any] = {
@@ -115,11 +116,7 @@ class DiscretePPConfig:
 
 
 def _int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{ENV_NAME}: {name} must be an int >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{ENV_NAME}: {name} must be >= {minimum}, got {value}")
-    return int(value)
+    return check_int(ENV_NAME, name, value, minimum=minimum)
 
 
 def _pair(name: str, value: Any, minimum: int) -> tuple[int, int]:
@@ -129,24 +126,15 @@ def _pair(name: str, value: Any, minimum: int) -> tuple[int, int]:
 
 
 def _bool(name: str, value: Any) -> bool:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{ENV_NAME}: {name} must be True or False, got {value!r}")
-    return bool(value)
+    return check_bool(ENV_NAME, name, value)
 
 
 def _real(name: str, value: Any) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{ENV_NAME}: {name} must be a real number, got {value!r}")
-    if not math.isfinite(float(value)):
-        raise ValueError(f"{ENV_NAME}: {name} must be finite, got {value!r}")
-    return float(value)
+    return check_real(ENV_NAME, name, value)
 
 
 def _probability(name: str, value: Any) -> float:
-    p = _real(name, value)
-    if not 0.0 <= p <= 1.0:
-        raise ValueError(f"{ENV_NAME}: {name} must lie in [0, 1], got {value!r}")
-    return p
+    return check_real(ENV_NAME, name, value, minimum=0.0, maximum=1.0)
 
 
 def _equals_default(value: Any, default: Any) -> bool:

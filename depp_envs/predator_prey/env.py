@@ -169,7 +169,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         fixed = resolve_preset(preset)
         if miscapture_punishment is None:
             miscapture_punishment = fixed["miscapture_punishment"]
-        limit = resolve_episode_limit(episode_limit, max_cycles, default=DEFAULTS["episode_limit"])
+        limit = resolve_episode_limit(episode_limit, max_cycles, default=DEFAULTS["episode_limit"], where=self.env_name)
         values = dict(
             world_shape=world_shape,
             n_agents=n_agents,

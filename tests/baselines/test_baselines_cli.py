@@ -29,6 +29,26 @@ def test_train_then_eval(tmp_path, capsys):
     assert report["n_episodes"] == 3 and report["mean_length"] == 1.0
 
 
+@pytest.mark.render
+def test_eval_render_without_a_display_is_one_line(tmp_path, capsys, monkeypatch):
+    import pygame
+
+    from baselines import QMIX
+
+    QMIX.from_preset("qmix_matrix", env=SHAPED, seed=0, batch_size=16, buffer_size=64).save(tmp_path / "m.zip")
+    argv = ["eval", str(tmp_path / "m.zip"), "--env", SHAPED, "--episodes", "1", "--render"]
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    pygame.display.quit()  # SDL picks its driver again, now without a screen to find
+    err = _one_line_error(capsys, argv)
+    assert "--render: render_mode='human' needs a display" in err and "--record out.gif" in err
+    # a memory-only driver asked for on purpose (as in CI scripts) is honoured
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    pygame.display.quit()
+    assert main(argv) == 0
+    pygame.display.quit()
+
+
 def _one_line_error(capsys, argv) -> str:
     capsys.readouterr()
     with pytest.raises(SystemExit) as exit_info:

@@ -136,6 +136,19 @@ def test_non_finite_weights_are_refused(tmp_path):
         QMIX.load(tmp_path / "nan.zip")
 
 
+def test_depp_eval_refuses_non_finite_weights_in_one_line(tmp_path, capsys):
+    # they used to load silently, and depp eval reported a mean return of 0.0
+    model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64)
+    with torch.no_grad():
+        next(model.policy.parameters()).view(-1)[0] = float("inf")
+    model.save(tmp_path / "inf.zip")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["eval", str(tmp_path / "inf.zip"), "--env", GAME, "--episodes", "1"])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("depp: error: ") and "non-finite values (NaN or inf)" in err and err.count("\n") == 1
+
+
 def test_not_a_model_file(tmp_path):
     (tmp_path / "junk.zip").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a saved model"):
@@ -159,3 +172,54 @@ def test_unknown_space_descriptions_are_refused():
         build_space({"type": "Tuple"})
     with pytest.raises(ValueError, match="Box dtype must be numeric"):
         build_space({"type": "Box", "low": [0], "high": [1], "dtype": "object"})
+
+
+def test_policy_files_hold_no_pickles_and_refuse_pickled_ones(tmp_path):
+    from stable_baselines3.common.policies import BasePolicy
+
+    from baselines.policies.value_mixing import ValueMixingPolicy
+
+    model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64)
+    model.policy.save(tmp_path / "policy.pt")
+    saved = torch.load(tmp_path / "policy.pt", weights_only=True)  # loads with no unpickling at all
+    assert json.loads(saved["settings"])["policy_class"] == "ValueMixingPolicy"
+    policy = ValueMixingPolicy.load(tmp_path / "policy.pt")
+    assert policy.observation_space == model.policy.observation_space and policy.mixer_name == model.policy.mixer_name
+    # SB3's own BasePolicy.save pickles the spaces: refused unless trusted
+    BasePolicy.save(model.policy, str(tmp_path / "sb3.pt"))
+    with pytest.raises(ValueError, match="holds pickled objects.*trusted=True"):
+        ValueMixingPolicy.load(tmp_path / "sb3.pt")
+    assert ValueMixingPolicy.load(tmp_path / "sb3.pt", trusted=True).n_agents == 2
+    # a pickled payload never runs
+    marker = tmp_path / "marker.txt"
+    torch.save({"state_dict": {}, "data": _WritesMarker(marker)}, tmp_path / "evil.pt")
+    with pytest.raises(ValueError, match="holds pickled objects"):
+        ValueMixingPolicy.load(tmp_path / "evil.pt")
+    assert not marker.exists()
+
+
+def test_policy_files_refuse_non_finite_weights_and_other_classes(tmp_path):
+    from baselines.policies.value_mixing import ValueMixingPolicy, WeightedQMIXPolicy
+
+    model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64)
+    model.policy.save(tmp_path / "policy.pt")
+    with pytest.raises(ValueError, match="holds a 'ValueMixingPolicy' policy, not a WeightedQMIXPolicy"):
+        WeightedQMIXPolicy.load(tmp_path / "policy.pt")
+    with torch.no_grad():
+        next(model.policy.parameters()).view(-1)[0] = float("nan")
+    model.policy.save(tmp_path / "nan.pt")
+    with pytest.raises(ValueError, match="non-finite values"):
+        ValueMixingPolicy.load(tmp_path / "nan.pt")
+
+
+@pytest.mark.parametrize("name", ["IQL", "VDN", "QMIX", "Qatten", "QPLEX", "OWQMIX", "CWQMIX", "VMIX", "LICA", "DOP", "RIIT"])
+def test_every_policy_round_trips_through_its_file(tmp_path, name):
+    import baselines
+
+    env = "depp/ContinuousPP-3a-v0" if name == "RIIT" else GAME
+    model = getattr(baselines, name)(env=env, seed=0)
+    model.policy.save(tmp_path / "policy.pt")
+    policy = type(model.policy).load(tmp_path / "policy.pt")
+    obs = np.random.default_rng(0).random((1, model.n_agents, model.obs_dim)).astype(np.float32)
+    np.testing.assert_array_equal(model.policy.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0])
+    assert all(torch.equal(a, b) for a, b in zip(model.policy.state_dict().values(), policy.state_dict().values()))

@@ -182,7 +182,7 @@ def test_bad_configuration_is_refused():
         BattleEnv("no_such_map")
     with pytest.raises(ValueError, match="positive_reward_mode"):
         BattleEnv("3m", positive_reward_mode="square")
-    with pytest.raises(ValueError, match="obs_last_action must be a bool"):
+    with pytest.raises(ValueError, match="battle: obs_last_action must be True or False, got 1"):
         BattleEnv("3m", obs_last_action=1)
     with pytest.raises(NotImplementedError):
         BattleEnv("3m", heuristic_ai=True)

@@ -71,8 +71,11 @@ def test_parallel_missing_or_bad_action():
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"no action given for live agent\(s\) \['agent_1'\]"):
         env.step({"agent_0": 0})
-    with pytest.raises(ValueError, match="integer scalar"):
+    # the same words as the batched core for the same mistake
+    with pytest.raises(ValueError, match="discrete actions must be integers, got dtype float64"):
         env.step({"agent_0": 0.5, "agent_1": 0})
+    with pytest.raises(ValueError, match="integer scalar"):
+        env.step({"agent_0": [0, 1], "agent_1": 0})
     with pytest.raises(ValueError, match="out of range"):
         env.step({"agent_0": 7, "agent_1": 0})
 

@@ -191,8 +191,10 @@ def test_resolve_episode_limit():
     assert resolve_episode_limit(9, 9, 200) == 9
     with pytest.raises(ValueError, match="disagree"):
         resolve_episode_limit(5, 6, 200)
-    with pytest.raises(ValueError, match="positive int"):
+    with pytest.raises(ValueError, match="episode_limit must be an int >= 1, got 0"):
         resolve_episode_limit(0, None, 200)
+    with pytest.raises(ValueError, match="^battle: episode_limit must be an int >= 1, got 2.5"):
+        resolve_episode_limit(None, 2.5, 200, where="battle")
 
 
 @pytest.mark.parametrize("n_copies", [3, 300])  # 300: refills shared by threads
