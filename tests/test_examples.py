@@ -320,3 +320,33 @@ def test_08_benchmarl_example_without_benchmarl_says_how_to_install(monkeypatch,
     monkeypatch.setattr(example, "TaskClass", None)
     assert example.main(["--quick"]) == 2
     assert "pip install benchmarl" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ the examples extra
+#: distributions of the modules the examples import, beyond the core dependencies
+EXAMPLE_DISTRIBUTIONS = {"supersuit": "supersuit", "mpe2": "mpe2"}
+#: what example 06 needs through depp_envs.core.recording (GIF and MP4 writing, drawing)
+RECORDING_DISTRIBUTIONS = {"pygame-ce", "Pillow", "imageio-ffmpeg"}
+#: installed on their own, as example 08 says: BenchMARL pins TorchRL below the torchrl extra's release
+SEPARATE_INSTALLS = {"benchmarl", "torchrl"}
+OUR_PACKAGES = {"depp_envs", "matrix_games", "baselines"}
+
+
+def _requirement_names(text: str) -> set[str]:
+    return {re.split(r"[<>=!~\[ ;]", line.strip(), maxsplit=1)[0] for line in text.strip().splitlines() if line.strip()}
+
+
+def test_the_examples_extra_lists_exactly_what_the_examples_import():
+    import configparser
+
+    config = configparser.ConfigParser()
+    config.read(ROOT / "setup.cfg")
+    core = {name.replace("-", "_").lower() for name in _requirement_names(config["options"]["install_requires"])}
+    imported = set()
+    for script in EXAMPLES.glob("*.py"):
+        for module in re.findall(r"^\s*(?:from|import) ([A-Za-z_]\w*)", script.read_text(), flags=re.M):
+            if module not in sys.stdlib_module_names and module not in OUR_PACKAGES and module.lower() not in core:
+                imported.add(module)
+    assert imported - SEPARATE_INSTALLS == set(EXAMPLE_DISTRIBUTIONS), "an example imports a module the extra does not cover"
+    expected = {EXAMPLE_DISTRIBUTIONS[m] for m in imported - SEPARATE_INSTALLS} | RECORDING_DISTRIBUTIONS
+    assert _requirement_names(config["options.extras_require"]["examples"]) == expected
