@@ -1,6 +1,6 @@
 """Cold start: how long a fresh Python process takes to import, make, reset and step an env.
 
-    python benchmarks/cold_start.py [--ids depp/Battle-3m-v0 depp/DiscretePP-v0] [--repeats 3]
+    python benchmarks/cold_start.py [--ids depp/Battle-3m-v0 depp/DiscretePP-v0] [--repeats 3] [--python PATH]
 
 Two situations, each in new processes:
 
@@ -11,7 +11,9 @@ Two situations, each in new processes:
 
 Each process runs ``import depp_envs; env = depp_envs.make(id); env.reset(seed=0)`` (the PettingZoo
 env a worker builds), or builds a batch of 8 copies and steps it once (what training starts with),
-and is timed from its start to its exit by the parent. mpe2's
+and is timed from its start to its exit by the parent. ``--python`` names the interpreter of the
+environment to measure (default: this one), e.g. a virtual environment with only the user install
+``pip install "depp-marl[fast]"``, whose imports are what a worker process pays. mpe2's
 ``simple_spread_v4.parallel_env()`` (the current version of ``simple_spread``) is measured the same way as a reference, when installed.
 """
 
@@ -50,14 +52,14 @@ env.reset(seed=0)
 """
 
 
-def run_fresh(snippet: str, pythonpath: str | None) -> float:
-    """Seconds from starting a new interpreter to the end of ``snippet``."""
+def run_fresh(snippet: str, pythonpath: str | None, python: str = sys.executable) -> float:
+    """Seconds from starting a new interpreter (``python``) to the end of ``snippet``."""
     env = dict(os.environ)
     if pythonpath is not None:
         env["PYTHONPATH"] = pythonpath
     start = time.perf_counter()
     # run outside the repository: with -c the working directory comes first on sys.path
-    subprocess.run([sys.executable, "-c", snippet], check=True, env=env, capture_output=True, cwd=tempfile.gettempdir())
+    subprocess.run([python, "-c", snippet], check=True, env=env, capture_output=True, cwd=tempfile.gettempdir())
     return time.perf_counter() - start
 
 
@@ -73,15 +75,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ids", nargs="+", default=["depp/Battle-3m-v0", "depp/DiscretePP-v0"])
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--python", default=sys.executable, help="interpreter of the environment to measure depp-marl in")
     args = parser.parse_args(argv)
+    print(f"depp-marl measured with {args.python}; mpe2 with {sys.executable}")
     print("| what | first process after a fresh install (s) | fresh processes, cache in place (s) |\n|---|---|---|")
     for env_id in args.ids:
         for what, template in (("import, make, reset", DEPP_SNIPPET), ("8 copies: import, make, reset, step", BATCHED_SNIPPET)):
             snippet = template.format(env_id=env_id)
             folder = fresh_copy()
             try:
-                first = run_fresh(snippet, str(folder))
-                warm = [run_fresh(snippet, str(folder)) for _ in range(args.repeats)]
+                first = run_fresh(snippet, str(folder), args.python)
+                warm = [run_fresh(snippet, str(folder), args.python) for _ in range(args.repeats)]
             finally:
                 shutil.rmtree(folder, ignore_errors=True)
             print(f"| `{env_id}`, {what} | {first:.1f} | {' / '.join(f'{w:.2f}' for w in warm)} |")
