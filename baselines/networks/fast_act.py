@@ -22,12 +22,13 @@ from __future__ import annotations
 
 import weakref
 
+import numba
 import numpy as np
 import torch
 
 from baselines.networks import gru as _gru
 from baselines.networks.agents import RNNAgent
-from baselines.networks.gru import _sigmoid, _tanh  # the compiled versions when numba is present
+from baselines.networks.gru import _sigmoid, _tanh  # the compiled versions
 
 COMPILED = _gru.COMPILED
 
@@ -135,10 +136,7 @@ def _act_kernel(  # noqa: D417 - the arguments are act_step's, laid out for the 
             actions_out[i] = best
 
 
-if COMPILED:
-    import numba
-
-    _act_compiled = numba.njit(**_gru._FLAGS)(_act_kernel)
+_act_compiled = numba.njit(**_gru._FLAGS)(_act_kernel)
 
 
 #: (submodule, parameter) of what the kernel reads, in its argument order
@@ -155,7 +153,7 @@ _PARAMETERS = (
 
 
 def supports(agent: torch.nn.Module) -> bool:
-    """Whether :func:`act_step` can run ``agent``: an ``RNNAgent`` without layer norm, float32 on the CPU, numba present."""
+    """Whether :func:`act_step` can run ``agent``: an ``RNNAgent`` without layer norm, float32 on the CPU."""
     if not (COMPILED and isinstance(agent, RNNAgent) and agent.layer_norm is None):
         return False
     weight = agent._modules["fc1"]._parameters["weight"]  # plain dict lookups: this runs at every acting step

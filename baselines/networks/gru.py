@@ -14,10 +14,10 @@ Gate order and equations are PyTorch's (``weight_ih = [W_ir; W_iz; W_in]``)::
 
 so :func:`gru_sequence` computes what ``nn.GRU`` with the same parameters computes.
 
-With numba installed (the ``fast`` extra), float32 CPU sequences run the gate arithmetic of each
-step in one compiled call (``exp`` by range reduction and a degree-6 polynomial, tested to
-under 4e-7 relative error; ``tanh`` through ``expm1`` so small arguments keep their relative accuracy);
-otherwise, and for other dtypes or devices, each step is a few in-place torch operations. Both
+Float32 CPU sequences run the gate arithmetic of each step in one compiled numba call (``exp``
+by range reduction and a degree-6 polynomial, tested to under 4e-7 relative error; ``tanh``
+through ``expm1`` so small arguments keep their relative accuracy);
+for other dtypes and devices each step is a few in-place torch operations. Both
 paths agree with ``nn.GRU`` to float rounding (tested).
 """
 
@@ -26,16 +26,12 @@ from __future__ import annotations
 import math
 import threading
 
+import numba
 import numpy as np
 import torch
 
-try:  # numba is optional: pip install "depp-marl[fast]"
-    import numba
-except ImportError:  # pragma: no cover - exercised when the extra is missing
-    numba = None
-
-#: whether the compiled float32 step kernels are available
-COMPILED = numba is not None
+#: use the compiled float32 step kernels on the CPU (False, for comparisons: the torch-op recursion)
+COMPILED = True
 
 
 # ------------------------------------------------------------------ compiled float32 gate arithmetic
@@ -128,12 +124,11 @@ def _backward_step_kernel(d_rec, d_out, gates, ghn, h_prev, d_gi, d_gh, carry):
             dgh[2 * H + j] = dn * r
 
 
-if COMPILED:
-    # fused multiply-adds and reciprocals, no reassociation (the rounding of _expm1_parts needs the written order)
-    _FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp"})
-    _expm1_parts, _exp, _sigmoid, _tanh = (numba.njit(inline="always", **_FLAGS)(f) for f in (_expm1_parts, _exp, _sigmoid, _tanh))
-    _forward_step_compiled = numba.njit(**_FLAGS)(_forward_step_kernel)
-    _backward_step_compiled = numba.njit(**_FLAGS)(_backward_step_kernel)
+# fused multiply-adds and reciprocals, no reassociation (the rounding of _expm1_parts needs the written order)
+_FLAGS = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "arcp"})
+_expm1_parts, _exp, _sigmoid, _tanh = (numba.njit(inline="always", **_FLAGS)(f) for f in (_expm1_parts, _exp, _sigmoid, _tanh))
+_forward_step_compiled = numba.njit(**_FLAGS)(_forward_step_kernel)
+_backward_step_compiled = numba.njit(**_FLAGS)(_backward_step_kernel)
 
 
 # ------------------------------------------------------------------ the recursion

@@ -21,23 +21,16 @@ of a step), as one compiled loop over the battles each:
 
 All do the same float operations in the same order as the numpy kernel (clamps written so that
 ties pick the operand numpy's ``maximum``/``minimum`` pick), so the trajectories are bitwise
-identical (tests/battle/test_battle_kernels.py). ``AVAILABLE`` is False when numba is not
-installed; ``kernel="auto"`` then keeps to numpy. Compiled code is cached on disk next to this
+identical (tests/battle/test_battle_kernels.py). Compiled code is cached on disk next to this
 file (``cache=True``) when the folder is writable.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from depp_envs.core import threads
-
-try:  # numba is optional: pip install "depp-marl[fast]"
-    import numba
-except ImportError:  # pragma: no cover - exercised when the extra is missing
-    numba = None
-
-AVAILABLE = numba is not None
 
 # order kinds, as in depp_envs.battle.sim
 _IDLE, _MOVE, _ATTACK, _HEAL, _ATTACK_MOVE = 0, 1, 2, 3, 4
@@ -667,8 +660,6 @@ def _min_battles(n_units: int) -> int:
 
 def thread_blocks(n_battles: int, n_units: int) -> int:
     """Blocks (threads) for a kernel call over ``n_battles`` battles of ``n_units`` units."""
-    if not AVAILABLE:
-        return 1
     return threads.blocks_for(n_battles, _min_battles(n_units))
 
 
@@ -681,69 +672,67 @@ def thread_blocks(n_battles: int, n_units: int) -> int:
 # wrapper per kernel: numba cannot take the kernel as an argument (first-class functions are
 # experimental and are not cached on disk).
 
-if AVAILABLE:
-    _enemy_orders_kernel = numba.njit(cache=True, nogil=True)(_enemy_orders)
-    _collision_kernel = numba.njit(cache=True, nogil=True)(_collision_displacements)
-    _move_rect_kernel = numba.njit(cache=True, nogil=True)(_move_rect)
-    _write_features_kernel = numba.njit(cache=True, nogil=True)(_write_features)
-    weapons_single = numba.njit(cache=True, nogil=True)(_weapons_single)
+_enemy_orders_kernel = numba.njit(cache=True, nogil=True)(_enemy_orders)
+_collision_kernel = numba.njit(cache=True, nogil=True)(_collision_displacements)
+_move_rect_kernel = numba.njit(cache=True, nogil=True)(_move_rect)
+_write_features_kernel = numba.njit(cache=True, nogil=True)(_write_features)
+weapons_single = numba.njit(cache=True, nogil=True)(_weapons_single)
 
-    _deaths_regen_kernel = numba.njit(cache=True, nogil=True)(_deaths_and_regeneration)
+_deaths_regen_kernel = numba.njit(cache=True, nogil=True)(_deaths_and_regeneration)
 
-    @numba.njit(cache=True, nogil=True)
-    def _ticks_kernel(  # noqa: ANN202, D417
-        n_ticks, enemy_args, move_args, collide, collision_args, weapon_args, regen_args, tick_count
-    ):
-        """``n_ticks`` ticks P1-P8 of ``BattleSim.tick`` in one call, for :func:`ticks`."""
-        B = tick_count.shape[0]
-        for _ in range(n_ticks):
-            if enemy_args[0]:
-                _enemy_orders_kernel(*enemy_args[1:], 0, B)
-            _move_rect_kernel(*move_args, 0, B)
-            if collide:
-                _collision_kernel(*collision_args, 0, B)
-            weapons_single(*weapon_args)
-            _deaths_regen_kernel(*regen_args)
-            for b in range(B):
-                tick_count[b] += 1
 
-    @numba.njit(cache=True, nogil=True, parallel=True)
-    def _enemy_orders_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
-        n = args[0].shape[0]
-        for k in numba.prange(n_blocks):
-            _enemy_orders_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+@numba.njit(cache=True, nogil=True)
+def _ticks_kernel(  # noqa: ANN202, D417
+    n_ticks, enemy_args, move_args, collide, collision_args, weapon_args, regen_args, tick_count
+):
+    """``n_ticks`` ticks P1-P8 of ``BattleSim.tick`` in one call, for :func:`ticks`."""
+    B = tick_count.shape[0]
+    for _ in range(n_ticks):
+        if enemy_args[0]:
+            _enemy_orders_kernel(*enemy_args[1:], 0, B)
+        _move_rect_kernel(*move_args, 0, B)
+        if collide:
+            _collision_kernel(*collision_args, 0, B)
+        weapons_single(*weapon_args)
+        _deaths_regen_kernel(*regen_args)
+        for b in range(B):
+            tick_count[b] += 1
 
-    @numba.njit(cache=True, nogil=True, parallel=True)
-    def _collision_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
-        n = args[0].shape[0]
-        total = 0
-        for k in numba.prange(n_blocks):
-            total += _collision_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
-        return total
 
-    @numba.njit(cache=True, nogil=True, parallel=True)
-    def _move_rect_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
-        n = args[0].shape[0]
-        for k in numba.prange(n_blocks):
-            _move_rect_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _enemy_orders_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+    n = args[0].shape[0]
+    for k in numba.prange(n_blocks):
+        _enemy_orders_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
-    @numba.njit(cache=True, nogil=True, parallel=True)
-    def _write_features_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
-        n = args[17].shape[0]  # rows
-        for k in numba.prange(n_blocks):
-            _write_features_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
-else:  # pragma: no cover
-    weapons_single = _weapons_single
-    _enemy_orders_kernel, _collision_kernel = _enemy_orders, _collision_displacements
-    _move_rect_kernel, _write_features_kernel = _move_rect, _write_features
-    _enemy_orders_threaded = _collision_threaded = _move_rect_threaded = _write_features_threaded = None
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _collision_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+    n = args[0].shape[0]
+    total = 0
+    for k in numba.prange(n_blocks):
+        total += _collision_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+    return total
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _move_rect_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+    n = args[0].shape[0]
+    for k in numba.prange(n_blocks):
+        _move_rect_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
+
+
+@numba.njit(cache=True, nogil=True, parallel=True)
+def _write_features_threaded(n_blocks, *args):  # noqa: ANN001, ANN202
+    n = args[17].shape[0]  # rows
+    for k in numba.prange(n_blocks):
+        _write_features_kernel(*args, k * n // n_blocks, (k + 1) * n // n_blocks)
 
 
 def _split(kernel, native, n_battles: int, n_units: int, args: tuple) -> list:  # noqa: ANN001
     if n_battles * n_units < THREADED_MIN_UNITS:  # small calls (training collection at B = 8): one direct call
         return [kernel(*args, 0, n_battles)]
-    return threads.run_kernel(kernel, native, n_battles, _min_battles(n_units) if AVAILABLE else n_battles + 1, *args)
+    return threads.run_kernel(kernel, native, n_battles, _min_battles(n_units), *args)
 
 
 def enemy_orders(*args) -> None:  # noqa: ANN002

@@ -55,10 +55,9 @@ class BattleEnv(BatchedMultiAgentEnv):
         continuing_episode, report_episode_limit: when the SMAC adapter adds ``episode_limit``.
         cooldown_jitter: SC2's random weapon delay (§3.5 T4). spawn_jitter: spawn offset (§2.4 S5).
         path_planning: False steers straight at goals (diagnostics only).
-        kernel: ``"auto"`` (default: the compiled numba kernels of :mod:`depp_envs.battle.compiled`
-            for the enemy AI, movement, collision, weapons and features when numba is installed,
-            else numpy),
-            ``"numba"`` or ``"numpy"``; identical trajectories (tested). Also an attribute,
+        kernel: ``"auto"`` (default, = ``"numba"``: the compiled kernels of
+            :mod:`depp_envs.battle.compiled` for the enemy AI, movement, collision, weapons and
+            features) or ``"numpy"``; identical trajectories (tested). Also an attribute,
             settable between steps; ``active_kernel`` says which one runs.
         heuristic_ai, heuristic_rest: SMAC's scripted ally controller, not implemented (True raises).
         difficulty, game_version, replay_dir, replay_prefix, window_size_x, window_size_y, debug:

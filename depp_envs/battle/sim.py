@@ -17,7 +17,7 @@ units. Special weapons (§3.3): Colossus line splash, Baneling explosions and de
 healing; walled maps steer along the path tables of :mod:`depp_envs.battle.pathing`. Per-type data are gathered from the unit table
 (:mod:`depp_envs.battle.units`) once per map into per-slot arrays.
 
-With numba installed (``kernel="auto"`` or ``"numba"``) the enemy AI, ground movement on rectangular
+With ``kernel="auto"`` or ``"numba"`` (the default) the enemy AI, ground movement on rectangular
 maps, the collision pairs and single-target weapons run as the compiled loops of
 :mod:`depp_envs.battle.compiled` instead, with bitwise identical results.
 """
@@ -46,7 +46,7 @@ from depp_envs.battle.units import (
     ZERG_REGEN_PER_TICK,
 )
 
-#: engine kernels: "auto" (numba when installed, else numpy), "numba" (depp_envs.battle.compiled), "numpy"
+#: engine kernels: "auto" (= "numba", depp_envs.battle.compiled), "numba", "numpy"
 KERNELS = ("auto", "numba", "numpy")
 
 
@@ -54,11 +54,7 @@ def resolve_kernel(kernel: str) -> str:
     """The kernel that runs for a ``kernel`` setting: ``"numba"`` or ``"numpy"``."""
     if kernel not in KERNELS:
         raise ValueError(f"battle: kernel must be one of {KERNELS}, got {kernel!r}")
-    if kernel == "auto":
-        return "numba" if compiled.AVAILABLE else "numpy"
-    if kernel == "numba" and not compiled.AVAILABLE:
-        raise ValueError("battle: kernel='numba' needs numba (pip install \"depp-marl[fast]\"); it is not installed")
-    return kernel
+    return "numba" if kernel == "auto" else kernel
 
 
 # order kinds (battle.md §4.1)
@@ -91,8 +87,8 @@ class BattleSim:
         num_envs: number of battles B.
         cooldown_jitter: add SC2's random weapon delay U[-1, +2] ticks per shot (§3.5 T4).
         spawn_jitter: half-width of the uniform spawn offset per coordinate (§2.4 S5).
-        kernel: ``"auto"`` (the compiled kernels of :mod:`depp_envs.battle.compiled` when numba is
-            installed, else numpy), ``"numba"`` or ``"numpy"``; both give identical trajectories.
+        kernel: ``"auto"`` (= ``"numba"``, the compiled kernels of :mod:`depp_envs.battle.compiled`)
+            or ``"numpy"``; both give identical trajectories.
             Settable between ticks through the ``kernel`` attribute.
 
     Public state (read after any tick): ``x``, ``y``, ``hp``, ``shield``, ``energy``, ``cooldown``,

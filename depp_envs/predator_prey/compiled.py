@@ -1,29 +1,18 @@
-"""Compiled kernels of Discrete Predator-Prey (the optional ``fast`` extra: numba).
+"""The compiled kernels of Discrete Predator-Prey (numba): the one implementation of its rules.
 
-The same rules as the numpy and plain-Python kernels of :mod:`depp_envs.predator_prey.env`, over
-the same buffers, tables and random draws, compiled with numba into one loop over the copies:
-
-- :func:`step_copies` is one step of every copy (discrete_pp.md §5: predator class marks, the
-  predators' moves in a random order, the prey turns in a random order with capture, freezing
-  and miscapture), a line-for-line counterpart of ``DiscretePredatorPrey._step_python``;
+- :func:`step_copies` is one step of every copy (docs/reference/discrete_pp.md §5: predator class
+  marks, the predators' moves in a random order, the prey turns in a random order with capture,
+  freezing and miscapture);
 - :func:`write_views` writes observations, state and available actions straight from the entity
-  positions (a zeroed window plus one write per visible entity) instead of cutting them out of
-  the presence grid; the values are those of the numpy kernel (tested).
+  positions (a zeroed window plus one write per visible entity).
 
-``AVAILABLE`` is False when numba is not installed; ``kernel="auto"`` then keeps to numpy.
 Compiled code is cached on disk next to this file (``cache=True``) when the folder is writable.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
-
-try:  # numba is optional: pip install "depp-marl[fast]"
-    import numba
-except ImportError:  # pragma: no cover - exercised when the extra is missing
-    numba = None
-
-AVAILABLE = numba is not None
 
 
 def _step_copies(
@@ -289,12 +278,9 @@ def _write_views_threaded(n_blocks: int, *args) -> None:
         write_views(*args, k * n_copies // n_blocks, (k + 1) * n_copies // n_blocks)
 
 
-if AVAILABLE:
-    step_copies = numba.njit(cache=True, nogil=True)(_step_copies)
-    write_views = numba.njit(cache=True, nogil=True)(_write_views)
-    step_copies_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_step_copies_threaded)
-    write_views_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_write_views_threaded)
-else:  # pragma: no cover
-    step_copies = write_views = step_copies_threaded = write_views_threaded = None
+step_copies = numba.njit(cache=True, nogil=True)(_step_copies)
+write_views = numba.njit(cache=True, nogil=True)(_write_views)
+step_copies_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_step_copies_threaded)
+write_views_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_write_views_threaded)
 
-__all__ = ["AVAILABLE", "THREADED_MIN_COPIES", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]
+__all__ = ["THREADED_MIN_COPIES", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]

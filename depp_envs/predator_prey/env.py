@@ -1,25 +1,14 @@
 """Discrete Predator-Prey (DCG's stag hunt with joint capture) as a :class:`BatchedMultiAgentEnv`.
 
-The rules are those of ``shared/specs/discrete_pp.md``. All B copies are stepped together:
+The rules are those of docs/reference/discrete_pp.md. All B copies are stepped together, by the
+compiled kernels of :mod:`depp_envs.predator_prey.compiled` (numba): one loop over the copies for
+the step and one for the observations, cut into blocks over several threads for big batches.
 
-- the world of each copy is a padded class grid and a padded presence grid (see
-  :mod:`depp_envs.predator_prey.tables`), all copies in one flat buffer each, so that every
-  position is one global index and every read or write of a cell is one fancy-index operation
-  over the copies;
-- the sequential parts of a step (predators in a random order, then prey in a random order) are
-  loops over the ``n_agents`` / ``n_prey`` turns, each turn vectorised over the copies;
+- the world of each copy is a padded class grid (see :mod:`depp_envs.predator_prey.tables`), all
+  copies in one flat buffer, so that every position is one global index;
 - each prey turn is one lookup in a precomputed outcome table keyed by the classes of its four
   neighbour cells, so capture, miscapture and the random move cost the same few operations;
-- the hot loops touch only the class grid; the presence grid is refreshed once per step from
-  the entity positions, and observations are cut out of it through a strided window view, the
-  state is a slice of it (no Python loop over copies).
-
-For a handful of copies numpy's per-call overhead dominates, so up to ``SCALAR_MAX_COPIES``
-copies the same rules run as plain Python over the same buffers, the same tables and the same
-random draws (``kernel="python"``). With numba installed (the ``fast`` extra) the default is the
-compiled kernel of :mod:`depp_envs.predator_prey.compiled` (``kernel="numba"``), one compiled loop
-over the copies for the step and one for the observations. All kernels give identical
-trajectories (tested).
+- observations, state and available actions are written straight from the entity positions.
 
 Frozen predators (with ``remove_frozen=True``) are parked on a wall cell outside the world whose
 surroundings are all walls: their observation is zero and only ``stay`` is available without any
@@ -33,7 +22,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
-from numpy.lib.stride_tricks import as_strided
 
 from depp_envs.core import threads
 from depp_envs.core.batched import BatchedMultiAgentEnv, check_unknown_kwargs, resolve_episode_limit
@@ -53,10 +41,6 @@ from depp_envs.predator_prey.config import (
 )
 
 _UNSET: Any = None
-
-#: without numba, up to this many copies the rules run as plain Python loops (``kernel="auto"``)
-SCALAR_MAX_COPIES = 8
-KERNELS = ("auto", "numba", "numpy", "python")
 
 
 def _draw(stream: CopyStreams, k: int) -> np.ndarray:
@@ -99,7 +83,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         p_hare_rest, prevent_cannibalism: the game (discrete_pp.md §10).
         max_cycles: PettingZoo alias of ``episode_limit`` (both given must agree).
         render_obs_windows: draw every active predator's observation window in ``render_rgb``.
-        kernel: ``"auto"`` (default), ``"numba"``, ``"numpy"`` or ``"python"``; see below.
         num_envs, invalid_action, autoreset, copy_outputs, render_mode: see ``BatchedMultiAgentEnv``.
             With ``invalid_action="noop"`` an unavailable action is executed as ``stay``.
         **reference_keys: keys of the reference implementation outside our scope, accepted only at
@@ -111,11 +94,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     ``prey_types`` ``[B, n_prey]`` (0 stag, 1 hare), ``prey_alive`` ``[B, n_prey]``,
     ``frozen`` ``[B, n_agents]``, ``grid`` ``[B, H, W, 3]`` uint8; ``step_count`` ``[B]`` is the base
     class's step counter.
-
-    Attribute ``kernel`` (settable between steps): ``"auto"`` (default: the compiled numba kernel when
-    numba is installed, the ``fast`` extra; otherwise plain Python for up to ``SCALAR_MAX_COPIES``
-    copies and numpy beyond), ``"numba"``, ``"numpy"`` or ``"python"``; all give identical
-    trajectories (tested). ``active_kernel`` says which one the next step runs.
 
     Info of every step (``[B]`` arrays): ``prey_caught`` and ``miscaptures`` (totals so far in the
     episode) and ``frozen_agents`` (predators frozen now), besides the base class's entries.
@@ -152,7 +130,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         prevent_cannibalism: bool = DEFAULTS["prevent_cannibalism"],
         max_cycles: int | None = None,
         render_obs_windows: bool = False,
-        kernel: str = "auto",
         num_envs: int = 1,
         invalid_action: str = "raise",
         autoreset: bool = True,
@@ -161,11 +138,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         **reference_keys: Any,
     ) -> None:
         unknown = check_reference_keys(reference_keys)
-        check_unknown_kwargs(
-            ENV_NAME, unknown, [*DEFAULTS, "preset", "max_cycles", "render_obs_windows", "kernel", *REFERENCE_ONLY, *IGNORED_KEYS]
-        )
-        if kernel not in KERNELS:
-            raise ValueError(f"{ENV_NAME}: kernel must be one of {KERNELS}, got {kernel!r}")
+        check_unknown_kwargs(ENV_NAME, unknown, [*DEFAULTS, "preset", "max_cycles", "render_obs_windows", *REFERENCE_ONLY, *IGNORED_KEYS])
         fixed = resolve_preset(preset)
         if miscapture_punishment is None:
             miscapture_punishment = fixed["miscapture_punishment"]
@@ -211,7 +184,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
             copy_outputs=copy_outputs,
             render_mode=render_mode,
         )
-        self.kernel = kernel
         self._build_geometry()
         self._build_tables()
         self._build_buffers()
@@ -239,7 +211,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         self._base = np.arange(B, dtype=np.int64) * L
         self._park_g = self._base + self._park
         self._prey_park_g = self._base + self._prey_park
-        self._scratch = B * L
         # interior index r * W + c  ->  local padded index
         rr, cc = np.divmod(np.arange(H * W), W)
         self._interior_to_local = ((rr + py) * Wp + (cc + px)).astype(np.int64)
@@ -257,9 +228,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
                 template[local] = T.EMPTY
         self._move_code = np.concatenate([np.tile(local_code, B), np.zeros(1, dtype=np.uint8)])
         self._template = template
-        self._neighbours = np.array([1, Wp, -1, -Wp], dtype=np.int64)
         self._displacement = np.array([1, Wp, -1, -Wp, 0, 0][: self.n_actions], dtype=np.int64)
-        self._window_origin = ry * Wp + rx
 
     def _build_tables(self) -> None:
         cfg = self.config
@@ -275,17 +244,9 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
                 if A == 6:
                     row[T.CATCH] = bool(catch)
         self._avail_table = avail
-        self._stay_only_row = 0  # movebits 0, no catch: only stay
-        # where the 4 orthogonal neighbours' stag / hare flags sit in a flattened observation window
-        ry, rx, wx = self._ry, self._rx, self._wx
-        self._window_has_neighbours = ry >= 1 and rx >= 1
-        if self._window_has_neighbours:
-            cells = [(ry, rx + 1), (ry + 1, rx), (ry, rx - 1), (ry - 1, rx)]
-            self._neighbour_prey_slots = np.array([(i * wx + j) * 3 + ch for i, j in cells for ch in (1, 2)], dtype=np.int64)
         self._agent_class = np.array([T.PREDATOR] * 5 + ([T.CATCHER] if A == 6 else []), dtype=np.uint8)
         self._outcomes = T.prey_outcome_table(cfg, self._Wp)
         self._outcome_rewards = T.outcome_rewards(cfg)
-        self._class_weights = T.class_weights()
         prey_types = np.array([T.STAG_TYPE] * cfg.n_stags + [T.HARE_TYPE] * cfg.n_hare, dtype=np.int64)
         self._prey_type_static = prey_types
         self._prey_type_offset = np.array([T.type_offset(t) for t in prey_types], dtype=np.int64)
@@ -304,7 +265,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         self._direction_slice = slice(d0, d0 + P)
         self._rest_slice = slice(d0 + P, d0 + 2 * P)
         self._draws_per_step = d0 + P + (P if self._rest_enabled else 0)
-        self._scalar_tables: dict[str, Any] | None = None
         self._compiled_args: dict[str, Any] | None = None
 
     def _build_buffers(self) -> None:
@@ -313,10 +273,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         L = self._L
         self._cls = np.zeros(B * L + 1, dtype=np.uint8)
         self._cls[: B * L] = np.tile(self._template, B)
-        self._pres = np.zeros(3 * (B * L + 1), dtype=np.uint8)
-        self._scratch3 = 3 * B * L
-        self._marks = np.zeros(B * L + 1, dtype=np.uint8)  # cells whose predator froze this step
-        self._flags = np.full((B, N + P), self._scratch3, dtype=np.int64)  # presence bytes set now
         self._build_views()
         # entity state
         self._pos = np.zeros((B, N), dtype=np.int64)
@@ -331,37 +287,16 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         self._caught_total = np.zeros(B, dtype=np.int64)
         self._misc_total = np.zeros(B, dtype=np.int64)
         self._fallback = np.full((B, N), T.STAY, dtype=np.int64)
-        # step workspace
-        self._agent_rows = (np.arange(B, dtype=np.int64) * N)[None, :]
-        self._prey_rows = (np.arange(B, dtype=np.int64) * P)[None, :]
-        self._order = np.empty((N, B), dtype=np.int64)
-        self._moves = np.empty((2, N, B), dtype=np.int64)
-        self._moved = np.empty((N, B), dtype=bool)
-        self._order_prey = np.empty((P, B), dtype=np.int64)
-        self._prey_cells = np.empty((P, 2, B), dtype=np.int64)
-        self._prey_rows_out = np.empty((P, T.N_FIELDS, B), dtype=self._outcomes.dtype)
-        self._lookup = np.empty(B, dtype=np.int64)
-        self._class_pair = np.array([[T.EMPTY], [T.PREDATOR]], dtype=np.uint8)
-        self._window_tl = np.empty((B, N), dtype=np.int64)
         self._alive[:] = True
 
     #: attributes that are views of other buffers: rebuilt instead of pickled
-    _VIEWS = ("_cls_grid", "_pres_grid", "_interior", "_windows", "_obs_windows", "_state_grid")
+    _VIEWS = ("_cls_grid",)
 
     def _build_views(self) -> None:
-        B, N, L = self.num_envs, self.config.n_agents, self._L
-        H, W, py, px, Wp = self._H, self._W, self._py, self._px, self._Wp
-        self._cls_grid = self._cls[: B * L].reshape(B, self._rows, Wp)
-        self._pres_grid = self._pres[: 3 * B * L].reshape(B, self._rows, 3 * Wp)
-        self._interior = self._pres_grid[:, py : py + H, 3 * px : 3 * (px + W)]
-        span = (self._wy - 1) * Wp + (self._wx - 1)
-        self._windows = as_strided(self._pres, shape=(B * L - span, self._wy, 3 * self._wx), strides=(3, 3 * Wp, 1), writeable=False)
-        self._obs_windows = self._obs.reshape(B, N, self._wy, 3 * self._wx)
-        self._state_grid = self._state.reshape(B, H, 3 * W)
+        self._cls_grid = self._cls[: self.num_envs * self._L].reshape(self.num_envs, self._rows, self._Wp)
 
     def __getstate__(self) -> dict[str, Any]:
         state = {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
-        state["_scalar_tables"] = None
         state["_compiled_args"] = None
         return state
 
@@ -415,12 +350,8 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         cells = self._interior_to_local[interior] + self._base[copies][:, None]
         py, px, H, W = self._py, self._px, self._H, self._W
         self._cls_grid[copies, py : py + H, px : px + W] = T.EMPTY
-        self._pres_grid[copies, py : py + H, 3 * px : 3 * (px + W)] = 0
         self._cls[cells[:, :N]] = T.PREDATOR
         self._cls[cells[:, N:]] = T.BLOCKER
-        flags = np.concatenate([3 * cells[:, :N] + T.CH_PREDATOR, 3 * cells[:, N:] + self._prey_channel], axis=1)
-        self._pres[flags] = 1
-        self._flags[copies] = flags
         self._pos[copies] = cells[:, :N]
         self._frozen_at[copies] = cells[:, :N]
         self._active[copies] = True
@@ -436,20 +367,6 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
     # ------------------------------------------------------------------------------- step
     def _fallback_actions(self) -> np.ndarray:
         return self._fallback
-
-    @property
-    def active_kernel(self) -> str:
-        """The kernel the next step runs: ``"numba"``, ``"numpy"`` or ``"python"`` (``kernel`` resolved)."""
-        kernel = self.kernel
-        if kernel not in KERNELS:
-            raise ValueError(f"{ENV_NAME}: kernel must be one of {KERNELS}, got {kernel!r}")
-        if kernel == "auto":
-            if compiled.AVAILABLE:
-                return "numba"
-            return "python" if self.num_envs <= SCALAR_MAX_COPIES else "numpy"
-        if kernel == "numba" and not compiled.AVAILABLE:
-            raise ValueError(f"{ENV_NAME}: kernel='numba' needs numba (pip install \"depp-marl[fast]\"); it is not installed")
-        return kernel
 
     def _compiled_arguments(self) -> dict[str, Any]:
         """Constant arguments of the compiled kernels (built once per env)."""
@@ -526,25 +443,10 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
             self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1),
         )  # fmt: skip
 
-    def _orders(self, u: np.ndarray, column: int, count: int, perms: np.ndarray | None, rows: np.ndarray, out: np.ndarray) -> None:
-        """Write ``[count, B]`` global row indices of a fresh uniformly random order of ``count`` entities per copy."""
-        if perms is not None:
-            order = perms[(u[:, column] * perms.shape[0]).astype(np.int64)]
-        else:
-            order = np.argsort(u[:, column : column + count], axis=1, kind="stable")
-        np.add(order.T, rows, out=out)
-
     def _step_copies(self, actions: np.ndarray, invalid: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         u = _draw(self.random, self._draws_per_step)
-        kernel = self.active_kernel
         cfg = self.config
-        if kernel == "numba":
-            reward, terminated = self._step_compiled(actions, u)
-        else:
-            reward = self._step_python(actions, u) if kernel == "python" else self._step_numpy(actions, u)
-            terminated = (self._prey_left == 0) | (self._active_count == 0)
-            if cfg.capture_terminal:
-                terminated |= self._caught_step > 0
+        reward, terminated = self._step_compiled(actions, u)
         info = {
             "prey_caught": self._caught_total.copy(),
             "miscaptures": self._misc_total.copy(),
@@ -552,272 +454,13 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         }
         return reward, terminated, info
 
-    def _step_numpy(self, actions: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """One step of every copy, each turn vectorised over the copies."""
-        cfg = self.config
-        N, P = cfg.n_agents, cfg.n_prey
-        cls = self._cls
-        scratch = self._scratch
-
-        # 0. active predators write their class: catchers are marked for the prey's capture test
-        if cfg.capture_action:
-            cls[np.where(self._active, self._pos, scratch)] = self._agent_class[actions]
-
-        # 1. predators move one after another, in a fresh random order per copy
-        order = self._order
-        self._orders(u, 0, N, self._agent_perms, self._agent_rows, order)
-        moves, moved = self._moves, self._moved
-        np.take(self._pos.reshape(-1), order, out=moves[0])
-        np.add(moves[0], self._displacement[np.take(actions.reshape(-1), order)], out=moves[1])
-        class_pair = self._class_pair
-        for k in range(N):
-            np.equal(cls[moves[1, k]], T.EMPTY, out=moved[k])
-            # a mover empties its cell and fills its target; a blocked predator writes to the scratch cell
-            cls[np.where(moved[k], moves[:, k], scratch)] = class_pair
-        self._pos.reshape(-1)[order] = np.where(moved, moves[1], moves[0])
-
-        # 2. prey take their turns one after another, in a fresh random order per copy
-        order_prey = self._order_prey
-        self._orders(u, self._agent_draws, P, self._prey_perms, self._prey_rows, order_prey)
-        cells = self._prey_cells
-        np.take(self._prey_pos.reshape(-1), order_prey, out=cells[:, 0])
-        neighbours = cells[:, 0, :, None] + self._neighbours
-        lookup_base = (u[:, self._direction_slice].T * T.DRAWS).astype(np.int64)
-        if self._rest_enabled:
-            rest = np.less(u[:, self._rest_slice].T, np.take(self._rest, order_prey % P))
-            lookup_base[rest] = T.REST_COLUMN
-        lookup_base <<= 8
-        lookup_base += np.take(self._prey_offset.reshape(-1), order_prey)
-        outcomes, rows, lookup, weights = self._outcomes, self._prey_rows_out, self._lookup, self._class_weights
-        freezes, catch_action = cfg.capture_freezes, cfg.capture_action
-        any_caught = False
-        for k in range(P):
-            np.add(np.matmul(cls[neighbours[k]], weights), lookup_base[k], out=lookup)
-            row = rows[k]
-            np.take(outcomes, lookup, axis=1, out=row, mode="clip")
-            pair = cells[k]
-            np.add(pair[0], row[T.F_DISPLACEMENT], out=pair[1])
-            cls[pair] = row[T.F_ZERO : T.F_DISPLACEMENT]
-            captured = row[T.F_CAPTURED]
-            if captured.any():
-                any_caught = True
-                if freezes:
-                    # every adjacent catcher (every adjacent active predator without a catch action) freezes
-                    around = neighbours[k][np.flatnonzero(captured)]
-                    hit = around[cls[around] == (T.CATCHER if catch_action else T.PREDATOR)]
-                    cls[hit] = self._freeze_to
-                    self._marks[hit] = 1
-        reward_misc = np.take(self._outcome_rewards, rows[:, T.F_OUTCOME], axis=1).sum(axis=1)
-        reward = reward_misc[0]
-        if cfg.reward_time:
-            reward += cfg.reward_time
-        if cfg.reward_collision:
-            reward += cfg.reward_collision * (self._active_count - moved.sum(axis=0))
-        self._misc_total += reward_misc[1].astype(np.int64)
-        new_prey = cells[:, 1]
-        if any_caught:
-            captured = rows[:, T.F_CAPTURED].astype(bool)
-            self._caught_step = captured.sum(axis=0)
-            new_prey = np.where(captured, self._prey_park_g, new_prey)
-            index = order_prey[captured]
-            self._prey_last.reshape(-1)[index] = cells[:, 0][captured]
-            self._prey_alive.reshape(-1)[index] = False
-            self._prey_offset.reshape(-1)[index] = self._dead_offset
-            self._caught_total += self._caught_step
-            self._prey_left -= self._caught_step
-            self._detect_frozen()
-        else:
-            self._caught_step = 0
-        self._prey_pos.reshape(-1)[order_prey] = new_prey
-        return reward
-
-    def _detect_frozen(self) -> None:
-        """After a capture: the active predators on marked cells froze (then the marks are cleared)."""
-        marked = self._marks[self._pos] != 0
-        self._marks[self._pos] = 0
-        newly = self._active & marked
-        if not newly.any():
-            return
-        self._active &= ~newly
-        self._active_count -= newly.sum(axis=1)
-        self._frozen_at[newly] = self._pos[newly]
-        if self.config.remove_frozen:
-            self._pos[newly] = np.broadcast_to(self._park_g[:, None], self._pos.shape)[newly]
-
-    # ------------------------------------------------------------------------------- python kernel
-    def _python_tables(self) -> dict[str, Any]:
-        if self._scalar_tables is None:
-            self._scalar_tables = {
-                "outcomes": [tuple(r) for r in self._outcomes.T.tolist()],
-                "rewards": self._outcome_rewards[0].tolist(),
-                "misc": [int(v) for v in self._outcome_rewards[1].tolist()],
-                "agent_perms": None if self._agent_perms is None else self._agent_perms.tolist(),
-                "prey_perms": None if self._prey_perms is None else self._prey_perms.tolist(),
-                "displacement": self._displacement.tolist(),
-                "agent_class": self._agent_class.tolist(),
-                "rest": self._rest.tolist(),
-            }
-        return self._scalar_tables
-
-    def _step_python(self, actions: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The same step as :meth:`_step_numpy`, copy by copy in plain Python (fast for a few copies)."""
-        cfg = self.config
-        tab = self._python_tables()
-        N, P, B = cfg.n_agents, cfg.n_prey, self.num_envs
-        Wp = self._Wp
-        cls = memoryview(self._cls)
-        outcomes, rewards, misc_of = tab["outcomes"], tab["rewards"], tab["misc"]
-        disp, agent_class = tab["displacement"], tab["agent_class"]
-        agent_perms, prey_perms, rest_p = tab["agent_perms"], tab["prey_perms"], tab["rest"]
-        freezes, freeze_to = cfg.capture_freezes, self._freeze_to
-        freeze_class = T.CATCHER if cfg.capture_action else T.PREDATOR
-        rest_enabled = self._rest_enabled
-        d0, r0 = self._direction_slice.start, self._rest_slice.start
-        a_draws = self._agent_draws
-        reward = np.zeros(B, dtype=np.float64)
-        caught_step = np.zeros(B, dtype=np.int64)
-        all_actions, all_u = actions.tolist(), u.tolist()
-        all_pos, all_active = self._pos.tolist(), self._active.tolist()
-        all_prey, all_offset = self._prey_pos.tolist(), self._prey_offset.tolist()
-        for b in range(B):
-            act, ub, pos, active, prey, offset = all_actions[b], all_u[b], all_pos[b], all_active[b], all_prey[b], all_offset[b]
-            if cfg.capture_action:
-                for i in range(N):
-                    if active[i]:
-                        cls[pos[i]] = agent_class[act[i]]
-            if agent_perms is not None:
-                order = agent_perms[int(ub[0] * len(agent_perms))]
-            else:
-                order = sorted(range(N), key=ub.__getitem__)
-            moved = 0
-            for i in order:
-                p = pos[i]
-                t = p + disp[act[i]]
-                if cls[t] == 0:
-                    cls[p] = 0
-                    cls[t] = 2
-                    pos[i] = t
-                    moved += 1
-            if prey_perms is not None:
-                prey_order = prey_perms[int(ub[a_draws] * len(prey_perms))]
-            else:
-                prey_order = sorted(range(P), key=ub[a_draws : a_draws + P].__getitem__)
-            r = 0.0
-            n_misc = 0
-            caught = []
-            hits: set[int] = set()
-            for k, j in enumerate(prey_order):
-                q = prey[j]
-                draw = int(ub[d0 + k] * 12)
-                if rest_enabled and ub[r0 + k] < rest_p[j]:
-                    draw = 12
-                key = cls[q + 1] + 4 * cls[q + Wp] + 16 * cls[q - 1] + 64 * cls[q - Wp]
-                row = outcomes[offset[j] + (draw << 8) + key]
-                new = q + row[2]
-                cls[q] = 0
-                cls[new] = row[1]
-                r += rewards[row[4]]
-                n_misc += misc_of[row[4]]
-                if row[3]:
-                    caught.append((j, q))
-                    if freezes:
-                        for nb in (q + 1, q + Wp, q - 1, q - Wp):
-                            if cls[nb] == freeze_class:
-                                cls[nb] = freeze_to
-                                hits.add(nb)
-                else:
-                    prey[j] = new
-            if cfg.reward_time:
-                r += cfg.reward_time
-            if cfg.reward_collision:
-                r += cfg.reward_collision * (int(self._active_count[b]) - moved)
-            reward[b] = r
-            self._misc_total[b] += n_misc
-            self._pos[b] = pos
-            if caught:
-                park, prey_park = int(self._park_g[b]), int(self._prey_park_g[b])
-                for j, q in caught:
-                    prey[j] = prey_park
-                    self._prey_last[b, j] = q
-                    self._prey_alive[b, j] = False
-                    self._prey_offset[b, j] = self._dead_offset
-                caught_step[b] = len(caught)
-                self._caught_total[b] += len(caught)
-                self._prey_left[b] -= len(caught)
-                newly = [i for i in range(N) if active[i] and pos[i] in hits]
-                if newly:
-                    self._active[b, newly] = False
-                    self._active_count[b] -= len(newly)
-                    self._frozen_at[b, newly] = [pos[i] for i in newly]
-                    if cfg.remove_frozen:
-                        self._pos[b, newly] = park
-            self._prey_pos[b] = prey
-        self._caught_step = caught_step
-        return reward
-
     # ------------------------------------------------------------------------------- observations
     def _write_observations(self, copies: np.ndarray | None) -> None:
-        cfg = self.config
-        if self.active_kernel == "numba":
-            if copies is None:
-                self._write_compiled(self._all_copies)
-            else:
-                self._write_compiled(np.asarray(copies, dtype=np.int64))
-                self._alive[copies] = True
-            return
         if copies is None:
-            self._refresh_presence()
-            np.copyto(self._state_grid, self._interior)  # while the presence grid is hot in the cache
-            pos = self._pos
-            windows = self._windows[np.subtract(pos, self._window_origin, out=self._window_tl)]
-            np.copyto(self._obs_windows, windows)
-            code = self._move_code[pos]
-            code += self._catch_available(windows, pos)
-            if not cfg.remove_frozen:
-                code[~self._active] = self._stay_only_row
-                self._mark_frozen_in_state(None)
-            np.take(self._avail_table, code, axis=0, out=self._avail)
-            return
-        pos = self._pos[copies]
-        windows = self._windows[pos - self._window_origin]
-        self._obs_windows[copies] = windows
-        self._state_grid[copies] = self._interior[copies]
-        code = self._move_code[pos] + self._catch_available(windows, pos)
-        if not cfg.remove_frozen:
-            code[~self._active[copies]] = self._stay_only_row
-            self._mark_frozen_in_state(copies)
-        self._avail[copies] = self._avail_table[code]
-        self._alive[copies] = True
-
-    def _refresh_presence(self) -> None:
-        """Clear the presence flags of the last refresh and set those of the current positions."""
-        pres, flags, N = self._pres, self._flags, self.config.n_agents
-        pres[flags] = 0
-        np.copyto(flags[:, :N], np.where(self._active, 3 * self._pos, self._scratch3))
-        np.multiply(self._prey_pos, 3, out=flags[:, N:])
-        flags[:, N:] += self._prey_channel
-        pres[flags] = 1
-
-    def _catch_available(self, windows: np.ndarray, pos: np.ndarray) -> np.ndarray:
-        """1 where a live prey occupies one of the 4 orthogonal neighbours (0 without a catch action)."""
-        if self.n_actions < 6:
-            return np.zeros(pos.shape, dtype=np.uint8)
-        if self._window_has_neighbours:
-            flat = windows.reshape(*pos.shape, -1)
-            return flat[..., self._neighbour_prey_slots].any(axis=-1).view(np.uint8)
-        around = 3 * (pos[..., None] + self._neighbours)
-        return ((self._pres[around + T.CH_STAG] | self._pres[around + T.CH_HARE]) != 0).any(axis=-1).view(np.uint8)
-
-    def _mark_frozen_in_state(self, copies: np.ndarray | None) -> None:
-        """With remove_frozen=False frozen predators stay in the state's predator channel."""
-        frozen = ~self._active if copies is None else ~self._active[copies]
-        if not frozen.any():
-            return
-        rows = np.arange(self.num_envs) if copies is None else np.asarray(copies)
-        b, n = np.nonzero(frozen)
-        local = self._frozen_at[rows[b], n] - self._base[rows[b]]
-        r, c = np.divmod(local, self._Wp)
-        self._state_grid[rows[b], r - self._py, 3 * (c - self._px) + T.CH_PREDATOR] = 1.0
+            self._write_compiled(self._all_copies)
+        else:
+            self._write_compiled(np.asarray(copies, dtype=np.int64))
+            self._alive[copies] = True
 
     # ------------------------------------------------------------------------------- accessors
     def _decode(self, global_cells: np.ndarray) -> np.ndarray:

@@ -153,11 +153,6 @@ def outcome_rewards(cfg: DiscretePPConfig) -> np.ndarray:
     return table
 
 
-def class_weights() -> np.ndarray:
-    """Weights turning the (right, down, left, up) class bytes into the 8-bit key."""
-    return np.array([1, 4, 16, 64], dtype=np.uint8)
-
-
 @functools.cache
 def permutation_table(n: int) -> np.ndarray:
     """All ``n!`` permutations of ``range(n)`` (lexicographic), ``uint8``; row ``floor(u * n!)`` is a uniform order."""

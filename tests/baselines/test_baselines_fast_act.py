@@ -11,8 +11,6 @@ from baselines.algos import QMIX
 from baselines.networks import fast_act
 from baselines.networks.agents import RNNAgent
 
-pytestmark = pytest.mark.skipif(not fast_act.COMPILED, reason="the compiled acting step needs numba (the fast extra)")
-
 E = 8
 
 

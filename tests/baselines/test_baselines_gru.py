@@ -49,7 +49,6 @@ def test_gradcheck_in_float64():
     assert torch.autograd.gradcheck(gru_sequence, args)
 
 
-@pytest.mark.skipif(not gru.COMPILED, reason="numba (the 'fast' extra) is not installed")
 @pytest.mark.parametrize("T, M, I, H", [(51, 32, 16, 64), (9, 7, 5, 13)])
 @pytest.mark.parametrize("with_h0", [False, True])
 def test_float32_compiled_path_matches_nn_gru(T, M, I, H, with_h0):
@@ -61,14 +60,13 @@ def test_float32_compiled_path_matches_nn_gru(T, M, I, H, with_h0):
 
 
 def test_float32_torch_path_matches_nn_gru(monkeypatch):
-    monkeypatch.setattr(gru, "COMPILED", False)  # the path taken without numba
+    monkeypatch.setattr(gru, "COMPILED", False)  # the torch-op recursion
     ref, ours, ref_grads, our_grads = _reference_and_ours(10, 6, 5, 8, torch.float32, seed=3, with_h0=True)
     torch.testing.assert_close(ours, ref, rtol=0, atol=2e-6)
     for ours_g, ref_g in zip(our_grads, ref_grads):
         torch.testing.assert_close(ours_g, ref_g, rtol=0, atol=2e-5 * max(1.0, float(ref_g.abs().max())))
 
 
-@pytest.mark.skipif(not gru.COMPILED, reason="numba (the 'fast' extra) is not installed")
 def test_compiled_exp_sigmoid_tanh_accuracy():
     import numba
 

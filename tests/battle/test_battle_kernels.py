@@ -16,8 +16,6 @@ from battle_policies import focus_fire, random_available
 
 from depp_envs.battle import BattleEnv, compiled
 
-pytestmark = pytest.mark.skipif(not compiled.AVAILABLE, reason="numba (the 'fast' extra) is not installed")
-
 SIM_FIELDS = ("x", "y", "hp", "shield", "energy", "cooldown", "last_hit", "alive", "order_kind", "order_target", "goal_x", "goal_y")
 SIM_FIELDS += ("attack_count", "fired_target", "tick_count", "pending_burst")
 
@@ -209,17 +207,14 @@ def test_two_overlapping_marines_pushed_apart_by_the_compiled_kernel() -> None:
     assert sim.y[0, 0] == 16.0 and sim.y[0, 1] == 16.0
 
 
-def test_kernel_argument_is_checked(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_kernel_argument_is_checked() -> None:
     with pytest.raises(ValueError, match="kernel must be one of"):
         BattleEnv("3m", kernel="cuda")
     env = BattleEnv("3m")
     with pytest.raises(ValueError, match="kernel must be one of"):
         env.kernel = "fast"
     assert env.kernel == "auto"  # a rejected value leaves the setting as it was
-    monkeypatch.setattr(compiled, "AVAILABLE", False)
-    with pytest.raises(ValueError, match="needs numba"):
-        BattleEnv("3m", kernel="numba")
-    assert BattleEnv("3m").active_kernel == "numpy"  # auto falls back without numba
+    assert env.active_kernel == "numba"  # auto: the compiled kernels (numba is a core dependency)
 
 
 @pytest.mark.slow

@@ -14,8 +14,6 @@ from depp_envs.predator_prey import DiscretePredatorPrey
 
 RIGHT, DOWN, LEFT, UP, STAY, CATCH = range(6)
 
-#: kernel used by scene() ("auto": plain Python for a few copies, numpy otherwise); tests may switch it
-KERNEL = "auto"
 STAY_ONLY = [0, 0, 0, 0, 1, 0]
 
 
@@ -36,7 +34,6 @@ def scene(predators, stags=(), hares=(), seed: int = 0, **kwargs):
     kwargs.setdefault("n_hare", len(hares))
     num_envs = kwargs.pop("num_envs", 1)
     env = make(num_envs=num_envs, **kwargs)
-    env.kernel = KERNEL
     step = env.reset(seed=seed, options={"layout": {"predators": predators, "stags": list(stags), "hares": list(hares)}})
     return env, step
 

@@ -254,28 +254,3 @@ def test_bad_actions_raise_in_the_core():
         env.step(np.full((1, 8), 6, dtype=np.int64))
     with pytest.raises(ValueError, match="integers"):
         env.step(np.zeros((1, 8), dtype=np.float32))
-
-
-def test_auto_kernel_resolution(monkeypatch):
-    """auto: numba when installed, else plain Python up to SCALAR_MAX_COPIES copies and numpy beyond."""
-    from depp_envs.predator_prey import compiled
-    from depp_envs.predator_prey import env as env_module
-
-    monkeypatch.setattr(compiled, "AVAILABLE", False)
-    assert make(num_envs=env_module.SCALAR_MAX_COPIES).active_kernel == "python"
-    assert make(num_envs=env_module.SCALAR_MAX_COPIES + 1).active_kernel == "numpy"
-    forced = make()
-    forced.kernel = "numba"
-    with pytest.raises(ValueError, match=r"numba.*depp-marl\[fast\]"):
-        forced.reset(seed=0)
-    monkeypatch.setattr(compiled, "AVAILABLE", True)
-    assert make(num_envs=1).active_kernel == "numba"
-    assert make(num_envs=64).active_kernel == "numba"
-
-
-def test_kernel_attribute_is_validated():
-    env = make()
-    env.reset(seed=0)
-    env.kernel = "fortran"
-    with pytest.raises(ValueError, match="kernel"):
-        env.step(np.full((1, 8), 4, dtype=np.int64))

@@ -6,21 +6,9 @@ Expected values are worked out by hand from the spec and written down here; coor
 
 from __future__ import annotations
 
-import dpp_scenes
 import numpy as np
 import pytest
 from dpp_scenes import CATCH, DOWN, LEFT, RIGHT, STAY, STAY_ONLY, UP, act, obs_index, scene, state_index
-
-from depp_envs.predator_prey import compiled
-
-
-@pytest.fixture(autouse=True, params=["python", "numpy", "numba"])
-def kernel(request, monkeypatch):
-    """Every scene runs with every kernel (plain Python, vectorised numpy, compiled numba when installed)."""
-    if request.param == "numba" and not compiled.AVAILABLE:
-        pytest.skip("numba is not installed (the fast extra)")
-    monkeypatch.setattr(dpp_scenes, "KERNEL", request.param)
-    return request.param
 
 
 def grid(state: np.ndarray, width: int = 10) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Discrete PP randomness: seeding, batch-size independence, both kernels, and an independent reference model."""
+"""Discrete PP randomness: seeding, batch-size independence, threads, and an independent reference model."""
 
 from __future__ import annotations
 
@@ -18,14 +18,12 @@ def random_actions(rng: np.random.Generator, avail: np.ndarray, catch_bias: floa
     return priorities.argmax(axis=-1)
 
 
-def rollout(env, seed: int, steps: int, policy_seed: int = 0, kernels: tuple[str, ...] | None = None):
-    """Random play; with ``kernels``, step t runs on ``kernels[t % len(kernels)]``."""
+def rollout(env, seed: int, steps: int, policy_seed: int = 0):
+    """Random play: every step's arrays."""
     step = env.reset(seed=seed)
     rng = np.random.default_rng(policy_seed)
     out = [(step.obs.copy(), step.state.copy(), step.avail_actions.copy())]
-    for t in range(steps):
-        if kernels:
-            env.kernel = kernels[t % len(kernels)]
+    for _ in range(steps):
         step = env.step(random_actions(rng, step.avail_actions, catch_bias=0.5))
         out.append(
             (
@@ -114,31 +112,6 @@ CONFIGS = [
 ]
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=[str(i) for i in range(len(CONFIGS))])
-def test_python_and_numpy_kernels_agree(config):
-    runs = []
-    for kernel in ("python", "numpy"):
-        env = make(num_envs=6, invalid_action="noop", **config)
-        env.kernel = kernel
-        runs.append(rollout(env, 3, 300))
-    assert_same(*runs)
-
-
-@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
-@pytest.mark.parametrize("config", CONFIGS, ids=[str(i) for i in range(len(CONFIGS))])
-def test_numba_kernel_agrees_with_numpy(config):
-    """The compiled kernel: same world, observations, state, masks and rewards as numpy, step for step."""
-    runs = []
-    for kernel in ("numpy", "numba"):
-        env = make(num_envs=6, invalid_action="noop", **config)
-        env.kernel = kernel
-        trace = rollout(env, 3, 300)
-        trace.append((env.predator_positions, env.prey_positions, env.prey_alive, env.frozen, env.grid))
-        runs.append(trace)
-    assert_same(*runs)
-
-
-@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
 @pytest.mark.parametrize("config", [{}, CONFIGS[-1]], ids=["default", "last-config"])
 def test_threaded_numba_kernel_equals_the_single_threaded_one(config, monkeypatch):
     """From THREADED_MIN_COPIES copies on the kernels split the copies over threads (numba's, or Python
@@ -162,20 +135,6 @@ def test_threaded_numba_kernel_equals_the_single_threaded_one(config, monkeypatc
     assert_same(runs[0], runs[1])
     assert_same(runs[0], runs[2])
     assert threads.blocks_for(compiled.THREADED_MIN_COPIES - 1, compiled.THREADED_MIN_COPIES) == 1
-
-
-@pytest.mark.skipif(not compiled.AVAILABLE, reason="numba is not installed (the fast extra)")
-def test_switching_kernels_mid_episode_keeps_the_trajectory():
-    """Kernels share every buffer: alternating them gives the numpy kernel's own trajectory."""
-    reference = rollout(_with_kernel("numpy"), 8, 120)
-    out = rollout(_with_kernel("numba"), 8, 120, kernels=("numba", "numpy", "python"))
-    assert_same(reference, out)
-
-
-def _with_kernel(kernel: str):
-    env = make(num_envs=5)
-    env.kernel = kernel
-    return env
 
 
 def check_against_reference(config: dict, num_envs: int, steps: int, autoreset: bool = False) -> None:
