@@ -38,8 +38,7 @@ for _env_id, (_kwargs, _description) in DISCRETE_PP_IDS.items():
 
 __all__ = ["BATTLE_CHALLENGES", "DISCRETE_PP_CHALLENGES", "DISCRETE_PP_IDS", "register"]
 
-# ---- battle (depp_envs/battle, battle.md): one id per SMAC map (part 1: 13 maps; part 2: maps
-# with walls and special units, each added once its sizes test passes)
+# ---- battle (depp_envs/battle, docs/reference/battle.md): one id per SMAC map, open-field maps first
 _BATTLE_MAPS = (
     "3m", "8m", "25m", "2s3z", "3s5z", "5m_vs_6m", "8m_vs_9m", "10m_vs_11m", "27m_vs_30m",
     "3s5z_vs_3s6z", "3s_vs_3z", "3s_vs_4z", "3s_vs_5z",
@@ -90,7 +89,7 @@ register(
     challenge="whatever your map sets up",
 )
 
-# ---------------------------------------------------------------- Continuous Predator-Prey (issue 4)
+# ---------------------------------------------------------------- Continuous Predator-Prey
 # FACMAC 3a / 6a / 9a with the heuristic prey; "-discrete" ids use the 5-action extension.
 _CPP_ENTRY = "depp_envs.continuous_pp.env:ContinuousPredatorPrey"
 _CPP_MODULE = "depp_envs.continuous_pp_v0"

@@ -1,4 +1,4 @@
-"""``ValueDecompositionAlgorithm``: what IQL, VDN, QMIX (and Qatten, QPLEX, WQMIX later) share.
+"""``ValueDecompositionAlgorithm``: what IQL, VDN, QMIX, Qatten, QPLEX and WQMIX share.
 
 It holds the value-based trick keywords with the paper's defaults (algorithms.md §7.1), builds
 the :class:`~baselines.policies.ValueMixingPolicy`, the episode replay buffer, the ε schedule

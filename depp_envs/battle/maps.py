@@ -5,8 +5,8 @@ A :class:`MapSpec` describes a SMAC map; :func:`compile_map` turns it (or a test
 their lattice spawn points (§2.4), the enemy orders and the unit-type bits (§7.6). The engine and
 the features only ever read a ``BattleLayout``.
 
-Part 1 provides the 13 open-field maps; part 2 adds the SMAC maps with walls as more table rows
-(their grids are in :mod:`depp_envs.battle.layouts`) and the enemy-order kinds they need.
+The 13 open-field maps come first; the SMAC maps with walls are more table rows (their grids are
+in :mod:`depp_envs.battle.layouts`) with the enemy-order kinds they need.
 """
 
 from __future__ import annotations
@@ -112,7 +112,7 @@ def _same(point_a, point_e, units, limit, races, map_type, terrain="band", enemy
 
 _A, _E = (9.0, 16.0), (23.0, 16.0)
 
-#: battle.md §2.1 / §2.2: the 13 open-field maps of part 1
+#: battle.md §2.1 / §2.2: the 13 open-field maps
 MAPS: dict[str, MapSpec] = {
     name: MapSpec(name=name, **data)
     for name, data in {
@@ -536,7 +536,7 @@ def compile_map(spec: MapSpec, *, fix_type_bits: bool = False, path_planning: bo
         if spec.enemy_order.kind == "random_point":
             random_params, random_span = 1, spec.enemy_order.span
     elif spec.enemy_order.kind not in ("none", "attack_colossi"):
-        raise NotImplementedError(f"enemy order kind {spec.enemy_order.kind!r} (simulator part 2)")
+        raise NotImplementedError(f"enemy order kind {spec.enemy_order.kind!r}")
     return BattleLayout(
         name=spec.name,
         terrain=terrain,

@@ -137,7 +137,7 @@ def test_non_finite_weights_are_refused(tmp_path):
 
 
 def test_depp_eval_refuses_non_finite_weights_in_one_line(tmp_path, capsys):
-    # they used to load silently, and depp eval reported a mean return of 0.0
+    # loaded silently, they would make depp eval report a mean return of 0.0
     model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64)
     with torch.no_grad():
         next(model.policy.parameters()).view(-1)[0] = float("inf")

@@ -1,4 +1,4 @@
-"""Policy-based core (issue 9): GAE, tree-backup, adaptive entropy, Gumbel sampling, the on-policy
+"""Policy-based core: GAE, tree-backup, adaptive entropy, Gumbel sampling, the on-policy
 buffer, and RIIT (two-stage procedure, monotonic critic, SB3 surface), all against hand values."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""RIIT with continuous actions on ``depp/ContinuousPP-3a-v0`` (issue 9): the deterministic squashed actor,
+"""RIIT with continuous actions on ``depp/ContinuousPP-3a-v0``: the deterministic squashed actor,
 explicit bounds, float actions in the buffers, the critic on continuous actions, the SB3 surface, and
 the clear errors for combinations that cannot run."""
 

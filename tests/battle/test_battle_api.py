@@ -1,4 +1,4 @@
-"""Ecosystem and episode-level checks of the battle task (issue 5 acceptance, battle.md §8, §9 A7/A8/A11/A12)."""
+"""Ecosystem and episode-level checks of the battle task (battle.md §8, §9 A7/A8/A11/A12)."""
 
 from __future__ import annotations
 

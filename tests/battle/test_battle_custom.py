@@ -1,4 +1,4 @@
-"""The user-defined map format, ``depp/Battle-custom-v0`` (issue 6; docs/battle.md)."""
+"""The user-defined map format, ``depp/Battle-custom-v0`` (docs/battle.md)."""
 
 from __future__ import annotations
 

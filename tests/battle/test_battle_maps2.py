@@ -1,4 +1,4 @@
-"""The SMAC maps of simulator part 2 (battle.md §2, §5, §9 A4/A7/A10; issue 6)."""
+"""The SMAC maps with walls and special units (battle.md §2, §5, §9 A4/A7/A10)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Engine mechanics on hand-placed scenes (battle.md §3-§6, §9 A3/A4; issue 5).
+"""Engine mechanics on hand-placed scenes (battle.md §3-§6, §9 A3/A4).
 
 Unless stated: cooldown jitter off, spawn jitter 0, open terrain, enemy AI off (passive dummies).
 Every expected value is worked out by hand from the spec (comments show the arithmetic).

@@ -1,4 +1,4 @@
-"""Sizes, data tables and naming of the battle maps (battle.md §2.1, §3.1, §7.9; issue 5).
+"""Sizes, data tables and naming of the battle maps (battle.md §2.1, §3.1, §7.9).
 
 Every expected number below is copied from battle.md (the §2.1 table, the §3.1 unit table) or
 computed by hand from the §2.1 size formulas; none is produced by the code under test.
@@ -28,7 +28,7 @@ SPEC_TABLE = {
     "3s5z_vs_3s6z": (8, 9, 170, 15, 136, 230, 1670),
     "3s_vs_3z": (3, 3, 150, 9, 36, 54, 680),
     "3s_vs_4z": (3, 4, 200, 10, 42, 61, 840),
-    # simulator part 2 (issue 6): maps with walls
+    # maps with walls
     "2s_vs_1sc": (2, 1, 300, 7, 17, 27, 510),
     "corridor": (6, 24, 400, 30, 156, 282, 1280),
     "6h_vs_8z": (6, 8, 150, 14, 78, 140, 1480),

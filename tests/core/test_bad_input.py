@@ -69,7 +69,7 @@ def test_numbers_out_of_range_are_refused(env_id, key, value, message):
 
 
 def test_reward_scale_rate_zero_no_longer_reaches_the_reward_division():
-    # it used to build, then divide by zero at the first step
+    # unchecked, it would build and then divide by zero at the first step
     with pytest.raises(ValueError, match="reward_scale_rate"):
         depp_envs.make(BATTLE, reward_scale_rate=0)
 
