@@ -14,6 +14,50 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# Settings travel to the kernels as one-element structured arrays: named fields, and an array, which
+# numba's parallel wrappers can pass on (they refuse tuples).
+STEP_SETTINGS = np.dtype(
+    [
+        ("row_width", np.int64),  # cells of a padded grid row
+        ("agent_draws", np.int64),  # uniforms of the predators' order (1 from the permutation table, else N)
+        ("first_direction_draw", np.int64),
+        ("first_rest_draw", np.int64),
+        ("dead_offset", np.int64),  # outcome-table offset of a dead prey
+        ("capture_action", np.bool_),
+        ("capture_freezes", np.bool_),
+        ("remove_frozen", np.bool_),
+        ("rest_enabled", np.bool_),
+        ("freeze_class", np.int64),  # the class an adjacent predator must have to freeze (catcher or predator)
+        ("freeze_to", np.int64),  # the class a frozen predator's cell takes
+        ("capture_terminal", np.bool_),
+        ("reward_time", np.float64),
+        ("reward_collision", np.float64),
+    ]
+)
+VIEW_SETTINGS = np.dtype(
+    [
+        ("row_width", np.int64),
+        ("pad_rows", np.int64),
+        ("pad_cols", np.int64),
+        ("radius_rows", np.int64),  # observation window radii
+        ("radius_cols", np.int64),
+        ("remove_frozen", np.bool_),
+        ("has_catch", np.bool_),
+        ("height", np.int64),
+        ("width", np.int64),
+    ]
+)
+
+
+def settings(dtype: np.dtype, **values: object) -> np.ndarray:
+    """A one-element array of ``dtype`` (``STEP_SETTINGS`` or ``VIEW_SETTINGS``) holding every field."""
+    if set(values) != set(dtype.names):
+        raise ValueError(f"settings: expected the fields {dtype.names}, got {sorted(values)}")
+    out = np.zeros(1, dtype=dtype)
+    for name, value in values.items():
+        out[0][name] = value
+    return out
+
 
 def _step_copies(
     actions: np.ndarray,
@@ -40,8 +84,7 @@ def _step_copies(
     displacement: np.ndarray,
     agent_class: np.ndarray,
     rest_p: np.ndarray,
-    ints: np.ndarray,
-    floats: np.ndarray,
+    step_settings: np.ndarray,
     reward: np.ndarray,
     caught_step: np.ndarray,
     terminated: np.ndarray,
@@ -50,17 +93,17 @@ def _step_copies(
 ) -> None:
     """One step of copies ``first .. last - 1``; writes ``reward``, ``caught_step`` and ``terminated`` and updates the world in place.
 
-    ``ints``: width of a padded row, agent draws, first direction draw, first rest draw, dead-prey
-    offset, capture_action, capture_freezes, remove_frozen, rest enabled, freeze class, class
-    written on freezing, capture_terminal. A copy terminates when no prey is left, no predator is
-    active, or (capture_terminal) it caught a prey this step. ``floats``: reward_time, reward_collision.
+    A copy terminates when no prey is left, no predator is active, or (capture_terminal) it caught
+    a prey this step.
     """
     B, N = pos.shape
     P = prey_pos.shape[1]
-    wp, a_draws, d0, r0, dead_offset = ints[0], ints[1], ints[2], ints[3], ints[4]
-    capture_action, freezes, remove_frozen, rest_enabled = ints[5] != 0, ints[6] != 0, ints[7] != 0, ints[8] != 0
-    freeze_class, freeze_to, capture_terminal = ints[9], ints[10], ints[11] != 0
-    reward_time, reward_collision = floats[0], floats[1]
+    st = step_settings[0]  # STEP_SETTINGS
+    wp, a_draws, d0, r0 = st.row_width, st.agent_draws, st.first_direction_draw, st.first_rest_draw
+    dead_offset, capture_action, freezes = st.dead_offset, st.capture_action, st.capture_freezes
+    remove_frozen, rest_enabled, capture_terminal = st.remove_frozen, st.rest_enabled, st.capture_terminal
+    freeze_class, freeze_to = st.freeze_class, st.freeze_to
+    reward_time, reward_collision = st.reward_time, st.reward_collision
     n_agent_perms = agent_perms.shape[0]
     n_prey_perms = prey_perms.shape[0]
     order = np.empty(N, dtype=np.int64)
@@ -167,7 +210,7 @@ def _write_views(
     move_code: np.ndarray,
     avail_table: np.ndarray,
     image_cell: np.ndarray,
-    ints: np.ndarray,
+    view_settings: np.ndarray,
     obs: np.ndarray,
     state: np.ndarray,
     avail: np.ndarray,
@@ -178,9 +221,7 @@ def _write_views(
 
     ``obs`` is ``[B, N * wy * wx * 3]``, ``state`` ``[B, H * W * 3]`` and ``avail`` ``[B, N * A]``
     (flat rows, (row, col, channel) order). ``image_cell`` maps a cell's index in a copy's padded
-    grid to its cell in the image below (no integer division in the loop). ``ints``: padded row
-    width, row and column padding, window radii (ry, rx), remove_frozen, catch action present,
-    world height H and width W.
+    grid to its cell in the image below (no integer division in the loop).
 
     Per copy, the entities are set in a small zero-padded one-hot image of the world (the
     presence grid of that copy, kept hot in the cache); the state is its interior and every
@@ -188,8 +229,10 @@ def _write_views(
     """
     N = pos.shape[1]
     P = prey_pos.shape[1]
-    wp, py, px, ry, rx = ints[0], ints[1], ints[2], ints[3], ints[4]
-    remove_frozen, has_catch, height, width = ints[5] != 0, ints[6] != 0, ints[7], ints[8]
+    vs = view_settings[0]  # VIEW_SETTINGS
+    wp, py, px = vs.row_width, vs.pad_rows, vs.pad_cols
+    ry, rx, remove_frozen, has_catch = vs.radius_rows, vs.radius_cols, vs.remove_frozen, vs.has_catch
+    height, width = vs.height, vs.width
     wy, wx = 2 * ry + 1, 2 * rx + 1
     obs_dim = wy * wx * 3
     row_len = 3 * wx
@@ -283,4 +326,13 @@ write_views = numba.njit(cache=True, nogil=True)(_write_views)
 step_copies_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_step_copies_threaded)
 write_views_threaded = numba.njit(cache=True, nogil=True, parallel=True)(_write_views_threaded)
 
-__all__ = ["THREADED_MIN_COPIES", "step_copies", "step_copies_threaded", "write_views", "write_views_threaded"]
+__all__ = [
+    "STEP_SETTINGS",
+    "THREADED_MIN_COPIES",
+    "VIEW_SETTINGS",
+    "settings",
+    "step_copies",
+    "step_copies_threaded",
+    "write_views",
+    "write_views_threaded",
+]

@@ -378,27 +378,34 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
                 "prey_perms": self._prey_perms if self._prey_perms is not None else np.zeros((0, P), dtype=np.uint8),
                 "outcome_reward": np.ascontiguousarray(self._outcome_rewards[0]),
                 "outcome_misc": self._outcome_rewards[1].astype(np.int64),
-                "step_ints": np.array(
-                    [
-                        self._Wp,
-                        self._agent_draws,
-                        self._direction_slice.start,
-                        self._rest_slice.start,
-                        self._dead_offset,
-                        int(cfg.capture_action),
-                        int(cfg.capture_freezes),
-                        int(cfg.remove_frozen),
-                        int(self._rest_enabled),
-                        T.CATCHER if cfg.capture_action else T.PREDATOR,
-                        self._freeze_to,
-                        int(cfg.capture_terminal),
-                    ],
-                    dtype=np.int64,
-                ),  # fmt: skip
-                "step_floats": np.array([cfg.reward_time, cfg.reward_collision], dtype=np.float64),
-                "view_ints": np.array(
-                    [self._Wp, self._py, self._px, self._ry, self._rx, int(cfg.remove_frozen), int(self.n_actions == 6), self._H, self._W],
-                    dtype=np.int64,
+                "step": compiled.settings(
+                    compiled.STEP_SETTINGS,
+                    row_width=self._Wp,
+                    agent_draws=self._agent_draws,
+                    first_direction_draw=self._direction_slice.start,
+                    first_rest_draw=self._rest_slice.start,
+                    dead_offset=self._dead_offset,
+                    capture_action=bool(cfg.capture_action),
+                    capture_freezes=bool(cfg.capture_freezes),
+                    remove_frozen=bool(cfg.remove_frozen),
+                    rest_enabled=self._rest_enabled,
+                    freeze_class=T.CATCHER if cfg.capture_action else T.PREDATOR,
+                    freeze_to=self._freeze_to,
+                    capture_terminal=bool(cfg.capture_terminal),
+                    reward_time=float(cfg.reward_time),
+                    reward_collision=float(cfg.reward_collision),
+                ),
+                "view": compiled.settings(
+                    compiled.VIEW_SETTINGS,
+                    row_width=self._Wp,
+                    pad_rows=self._py,
+                    pad_cols=self._px,
+                    radius_rows=self._ry,
+                    radius_cols=self._rx,
+                    remove_frozen=bool(cfg.remove_frozen),
+                    has_catch=self.n_actions == 6,
+                    height=self._H,
+                    width=self._W,
                 ),
                 "image_cell": self._image_cells(),
                 "rest": np.asarray(self._rest, dtype=np.float64),
@@ -427,7 +434,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
             self._prey_pos, self._prey_last, self._prey_alive, self._prey_offset, self._prey_left,
             self._caught_total, self._misc_total, self._park_g, self._prey_park_g, self._outcomes,
             args["outcome_reward"], args["outcome_misc"], args["agent_perms"], args["prey_perms"],
-            self._displacement, self._agent_class, args["rest"], args["step_ints"], args["step_floats"],
+            self._displacement, self._agent_class, args["rest"], args["step"],
             reward, caught_step, terminated,
         )  # fmt: skip
         self._caught_step = caught_step
@@ -439,7 +446,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         threads.run_kernel(
             compiled.write_views, compiled.write_views_threaded, copies.shape[0], compiled.THREADED_MIN_COPIES,
             copies, self._pos, self._active, self._frozen_at, self._prey_pos, self._prey_alive,
-            args["prey_channel"], self._base, self._move_code, self._avail_table, args["image_cell"], args["view_ints"],
+            args["prey_channel"], self._base, self._move_code, self._avail_table, args["image_cell"], args["view"],
             self._obs.reshape(B, -1), self._state, self._avail.reshape(B, -1),
         )  # fmt: skip
 
