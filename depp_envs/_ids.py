@@ -1,4 +1,4 @@
-"""Every depp_envs id, registered at import (interfaces.md §2). One block per env family."""
+"""Every depp_envs id, registered at import (docs/reference/interfaces.md §2). One block per env family."""
 
 from depp_envs.core.registration import register
 

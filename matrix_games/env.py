@@ -1,6 +1,6 @@
 """The one-step cooperative matrix game as a :class:`BatchedMultiAgentEnv`.
 
-Matches pymarl2's one-step game (algorithms.md §10): every agent observes the one-hot step
+Matches pymarl2's one-step game (docs/reference/algorithms.md §10): every agent observes the one-hot step
 counter (``[1, 0]`` before the step, ``[0, 1]`` after), the state is the same vector, every
 action is available, and the episode terminates after one step with reward ``payoff[a_0, a_1, ...]``.
 Tables whose agents have different action counts are padded to the largest count; padded

@@ -1,4 +1,4 @@
-"""DOP (Wang et al. 2021) with the settings of Hu et al. (algorithms.md §4.9, §5.9, §11.3, §11.9).
+"""DOP (Wang et al. 2021) with the settings of Hu et al. (docs/reference/algorithms.md §4.9, §5.9, §11.3, §11.9).
 
 Hyperparameters (paper defaults = preset ``dop``): RMSprop lr 5e-4 for the agents and
 ``critic_lr`` 5e-4 for critic and mixer (the reference ignores ``critic_lr``; this library honours
@@ -131,7 +131,7 @@ class DOP(MultiAgentActorCriticAlgorithm):
         return floored_policy(logits, batch.avail, self.exploration_rate)
 
     def tree_backup(self, batch: EpisodeBatch) -> torch.Tensor:
-        """Off-policy targets ``[B, T]`` (algorithms.md §5.9) from the target critic and the current policy."""
+        """Off-policy targets ``[B, T]`` (docs/reference/algorithms.md §5.9) from the target critic and the current policy."""
         policy = self.policy
         with torch.no_grad():
             onehot = self.onehot_actions(batch)

@@ -1,4 +1,4 @@
-"""LICA (Zhou et al. 2020) with the settings of Hu et al. (algorithms.md §4.7, §5.8, §5.11).
+"""LICA (Zhou et al. 2020) with the settings of Hu et al. (docs/reference/algorithms.md §4.7, §5.8, §5.11).
 
 Hyperparameters (paper defaults = preset ``lica``): Adam, actor lr 2.5e-3, critic lr 5e-4; uniform
 batches of 32 from a 128-episode buffer, one training call per iteration of 8 episodes; critic

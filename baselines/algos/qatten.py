@@ -1,4 +1,4 @@
-"""Qatten (Yang et al. 2020) with the settings of Hu et al. (algorithms.md §4.4, §5.4).
+"""Qatten (Yang et al. 2020) with the settings of Hu et al. (docs/reference/algorithms.md §4.4, §5.4).
 
 Hyperparameters (paper defaults = preset ``qatten``): as QMIX — Adam lr 1e-3, batch 128 of a
 5000-episode buffer, 8 episodes per iteration, TD(λ = 0.6), ε 1 -> 0.05 over 100k steps, GRU 64,

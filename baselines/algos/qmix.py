@@ -1,4 +1,4 @@
-"""QMIX (Rashid et al. 2018) with the finetuned settings of Hu et al. (algorithms.md §5.3).
+"""QMIX (Rashid et al. 2018) with the finetuned settings of Hu et al. (docs/reference/algorithms.md §5.3).
 
 Hyperparameters (paper defaults = preset ``qmix``): Adam, lr 1e-3, batch 128 of a 5000-episode
 buffer, 8 episodes per iteration, TD(λ = 0.6), ε 1 -> 0.05 over 100k steps, GRU 64, mixer

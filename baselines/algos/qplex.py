@@ -1,4 +1,4 @@
-"""QPLEX (Wang et al. 2021) with the settings of Hu et al. (algorithms.md §4.5, §5.5).
+"""QPLEX (Wang et al. 2021) with the settings of Hu et al. (docs/reference/algorithms.md §4.5, §5.5).
 
 Hyperparameters (paper defaults = preset ``qplex``): Adam lr 1e-3, batch 128 of a 5000-episode
 buffer, 8 episodes per iteration, TD(λ = 0.6), ε 1 -> 0.05 over 100k steps, GRU 64 (no LayerNorm /
@@ -6,7 +6,7 @@ orthogonal options), target copy every 200 episodes, clip 10, γ 0.99; mixer Hh 
 2-layer advantage hypernetworks of width 64, all four reference flags on.
 
 Device-agnostic: every tensor is created on the device of the batch (the reference hard-codes
-``.cuda()`` for the greedy one-hot, algorithms.md §11.1).
+``.cuda()`` for the greedy one-hot, docs/reference/algorithms.md §11.1).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""RIIT (Hu et al. 2021), the paper's own actor-critic (algorithms.md §4.8, §5.10, §5.11).
+"""RIIT (Hu et al. 2021), the paper's own actor-critic (docs/reference/algorithms.md §4.8, §5.10, §5.11).
 
 Hyperparameters (paper defaults = preset ``riit``): Adam for actor and critic, lr 1e-3 each,
 Adam eps 1e-7; 8 episodes per iteration go into **both** buffers: the on-policy ring of 128
@@ -9,7 +9,7 @@ ablation); on-policy TD(λ = 0.6), off-policy λ = 0; adaptive entropy ``entropy
 copy every 200 episodes; clip 10; γ 0.99. ``riit_online=True``: no off-policy stage, uniform 32 of
 the 128-ring, target copy after every training call.
 
-Continuous actions (an extension, algorithms.md §5.10 allows it; FACMAC-style, for
+Continuous actions (an extension, docs/reference/algorithms.md §5.10 allows it; FACMAC-style, for
 ``depp/ContinuousPP-3a-v0``): the actor is deterministic, ``μ = mid + half · tanh(z)`` inside the
 action Box, and the critic's ``p^i`` is the continuous action itself (stored actions in the critic
 update, ``μ`` in the actor update). Behaviour adds Gaussian noise ``act_noise · half`` (0.1) and

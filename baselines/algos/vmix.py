@@ -1,4 +1,4 @@
-"""VMIX (Su et al. 2021) with the settings of Hu et al. (algorithms.md §2.3, §4.10, §5.7).
+"""VMIX (Su et al. 2021) with the settings of Hu et al. (docs/reference/algorithms.md §2.3, §4.10, §5.7).
 
 Hyperparameters (paper defaults = preset ``vmix``): one RMSprop (α 0.99, eps 1e-8), lr 1e-3, over
 agents and mixer; buffer 8 = batch 8, so each update uses exactly the 8 newest episodes; TD(λ = 0.8)

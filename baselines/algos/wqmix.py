@@ -1,4 +1,4 @@
-"""Weighted QMIX (Rashid et al. 2020): OW-QMIX and CW-QMIX (algorithms.md §4.3, §4.6, §5.6).
+"""Weighted QMIX (Rashid et al. 2020): OW-QMIX and CW-QMIX (docs/reference/algorithms.md §4.3, §4.6, §5.6).
 
 Hyperparameters (paper defaults = presets ``ow_qmix`` / ``cw_qmix``): QMIX's settings — Adam lr
 1e-3, batch 128 of a 5000-episode buffer, 8 episodes per iteration, TD(λ = 0.6) on the central
@@ -43,7 +43,7 @@ def wqmix_weights(
     greedy_actions: torch.Tensor | None = None,
     greedy_central_q: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """The per-transition weights ``w [B, T]`` of WQMIX's QMIX loss (algorithms.md §5.6).
+    """The per-transition weights ``w [B, T]`` of WQMIX's QMIX loss (docs/reference/algorithms.md §5.6).
 
     Args:
         weighting: ``"optimistic"`` (OW) or ``"central"`` (CW).
@@ -118,7 +118,7 @@ class WQMIX(ValueDecompositionAlgorithm):
         if not 0.0 <= float(w) <= 1.0:
             raise ValueError(f"{name}: w (α) must be in [0, 1], got {w}")
         if central_mixer != "ff":
-            raise ValueError(f"{name}: only central_mixer='ff' (algorithms.md §4.6) is implemented, got {central_mixer!r}")
+            raise ValueError(f"{name}: only central_mixer='ff' (docs/reference/algorithms.md §4.6) is implemented, got {central_mixer!r}")
         self.weighting = weighting
         self.w = float(w)
         self.qmix_loss = float(qmix_loss)

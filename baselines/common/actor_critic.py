@@ -1,4 +1,4 @@
-"""``MultiAgentActorCriticAlgorithm``: what VMIX, LICA, DOP and RIIT share (interfaces.md §10.1).
+"""``MultiAgentActorCriticAlgorithm``: what VMIX, LICA, DOP and RIIT share (docs/reference/interfaces.md §10.1).
 
 It holds the actor-critic keywords (actor / critic learning rates, λ, entropy coefficient,
 network sizes), builds the :class:`~baselines.policies.ActorCriticMixingPolicy`, the on-policy
@@ -40,7 +40,7 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
         buffer_size / batch_size: on-policy buffer and batch, in episodes.
         off_buffer_size: capacity of the off-policy replay ring (0: none).
         hidden_size (``rnn_hidden_dim``), obs_last_action, obs_agent_id, use_layer_norm,
-            use_orthogonal, gain: actor options (algorithms.md §2).
+            use_orthogonal, gain: actor options (docs/reference/algorithms.md §2).
         exploration_steps / epsilon_start / epsilon_finish: ε schedule of the ε-mixed behaviour
             (used with ``action_selector="epsilon_multinomial"``).
         act_noise: continuous actions only: Gaussian exploration noise std, as a fraction of the

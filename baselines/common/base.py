@@ -1,8 +1,8 @@
-"""``MultiAgentAlgorithm``: the SB3 surface of every algorithm (interfaces.md §10).
+"""``MultiAgentAlgorithm``: the SB3 surface of every algorithm (docs/reference/interfaces.md §10).
 
 It subclasses SB3's ``BaseAlgorithm`` directly and provides, once for all algorithms: env
 wrapping (batched env, registered id, PettingZoo ParallelEnv or factory), seeding, the learning
-loop of algorithms.md §6 (collect ``n_envs`` episodes -> insert -> train), callbacks in SB3's
+loop of docs/reference/algorithms.md §6 (collect ``n_envs`` episodes -> insert -> train), callbacks in SB3's
 order, logging, atomic ``save`` and a ``load`` that checks the env against the saved sizes.
 Subclasses define ``_setup_model`` (policy, buffers), ``_collect_iteration`` hooks and ``train``.
 """
@@ -460,7 +460,7 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         deterministic: bool = False,
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-        """Actions for ``(n_agents, O)`` or ``(n_envs, n_agents, O)`` observations; see interfaces.md §10.5."""
+        """Actions for ``(n_agents, O)`` or ``(n_envs, n_agents, O)`` observations; see docs/reference/interfaces.md §10.5."""
         self.policy.exploration_rate = self.exploration_rate
         return self.policy.predict(observation, state, episode_start, deterministic, action_masks)
 

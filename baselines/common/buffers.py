@@ -1,4 +1,4 @@
-"""The episode replay buffer: a ring of whole, padded episodes with compact storage (algorithms.md §1).
+"""The episode replay buffer: a ring of whole, padded episodes with compact storage (docs/reference/algorithms.md §1).
 
 Per episode ``b`` with ``L_b`` transitions the buffer stores, at indices ``t = 0..L_b``:
 observations ``[N, O]``, state ``[S]``, available actions ``[N, A]`` (bit-packed) and actions
@@ -311,7 +311,7 @@ class OnPolicyEpisodeBuffer(MultiAgentEpisodeBuffer):
 
     Same storage as :class:`MultiAgentEpisodeBuffer` (RIIT and DOP keep one of each: a large
     off-policy ring and this one). :meth:`latest` takes the ``k`` newest episodes with wrap-around
-    (never the reference's fall-back to uniform sampling, algorithms.md §11.8).
+    (never the reference's fall-back to uniform sampling, docs/reference/algorithms.md §11.8).
     """
 
     def latest(self, k: int) -> EpisodeBatch:

@@ -1,4 +1,4 @@
-"""Greedy test episodes: mean return, length and win rate (algorithms.md §6)."""
+"""Greedy test episodes: mean return, length and win rate (docs/reference/algorithms.md §6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Exploration: the linear ε schedule and masked ε-greedy selection (algorithms.md §2.3, §2.4)."""
+"""Exploration: the linear ε schedule and masked ε-greedy selection (docs/reference/algorithms.md §2.3, §2.4)."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def epsilon_greedy(values: torch.Tensor, avail: torch.Tensor, epsilon: float, ge
 
 
 # ------------------------------------------------------------------------------ stochastic policies (LICA, RIIT, VMIX, DOP)
-#: logit of unavailable actions before a softmax (``mask_before_softmax``, algorithms.md §2.3)
+#: logit of unavailable actions before a softmax (``mask_before_softmax``, docs/reference/algorithms.md §2.3)
 MASKED_LOGIT = -1e5
 
 
@@ -112,7 +112,7 @@ def categorical_entropy(probs: torch.Tensor) -> torch.Tensor:
 
 
 def adaptive_entropy_loss(entropy: torch.Tensor, coef: float) -> torch.Tensor:
-    """Adaptive entropy (algorithms.md §5.11): ``L_ent = -c · H / sg(H)``, gradient ``-c ∇H / H = -c ∇ log H``.
+    """Adaptive entropy (docs/reference/algorithms.md §5.11): ``L_ent = -c · H / sg(H)``, gradient ``-c ∇H / H = -c ∇ log H``.
 
     ``entropy`` is the scalar (masked mean) entropy ``H``; its value is ``-c``.
     """

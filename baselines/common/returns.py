@@ -1,4 +1,4 @@
-"""Targets over padded episode batches (algorithms.md §3).
+"""Targets over padded episode batches (docs/reference/algorithms.md §3).
 
 Shapes: a batch holds ``B`` episodes padded to ``T + 1`` indices; transitions ``t = 0..T-1``.
 Episode ``b`` has ``L_b`` transitions, ``mask[b, t] = 1[t < L_b]`` and ``terminated[b, t] = 1``
@@ -24,7 +24,7 @@ def td_lambda_targets(
     gamma: float,
     td_lambda: float,
 ) -> torch.Tensor:
-    """TD(λ) = Peng's Q(λ) returns of algorithms.md §3, per episode (bootstraps at truncation).
+    """TD(λ) = Peng's Q(λ) returns of docs/reference/algorithms.md §3, per episode (bootstraps at truncation).
 
     ``G_L = (1 - d_{L-1}) Q̄_L``, ``G_t = r_t + γ[(1 - λ)(1 - d_t) Q̄_{t+1} + λ G_{t+1}]`` for ``t < L``,
     and ``G_t = 0`` for ``t >= L``.
@@ -140,7 +140,7 @@ def tree_backup_targets(
     tb_lambda: float,
     n_steps: int,
 ) -> torch.Tensor:
-    """DOP's N-step tree-backup targets (algorithms.md §5.9).
+    """DOP's N-step tree-backup targets (docs/reference/algorithms.md §5.9).
 
     ``δ_t = m_t (r_t + γ (1 - d_t) E_{t+1} - Q̄_t)`` and
     ``y_t = Q̄_t + Σ_{j=0}^{N-1} (γ λ_tb)^j (Π_{l=1}^{j} c_{t+l}) δ_{t+j}``, terms past the batch or the

@@ -1,4 +1,4 @@
-"""Vectorised episode collector over a :class:`BatchedMultiAgentEnv` (algorithms.md §6).
+"""Vectorised episode collector over a :class:`BatchedMultiAgentEnv` (docs/reference/algorithms.md §6).
 
 All ``B`` copies step together, one joint vector step at a time, with one batched forward pass of
 the shared agent network. Each copy writes its running episode into a padded staging slot; when a

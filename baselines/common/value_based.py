@@ -1,12 +1,12 @@
 """``ValueDecompositionAlgorithm``: what IQL, VDN, QMIX, Qatten, QPLEX and WQMIX share.
 
-It holds the value-based trick keywords with the paper's defaults (algorithms.md §7.1), builds
+It holds the value-based trick keywords with the paper's defaults (docs/reference/algorithms.md §7.1), builds
 the :class:`~baselines.policies.ValueMixingPolicy`, the episode replay buffer, the ε schedule
-and the collector, and runs the cadence of algorithms.md §6: one training call per iteration
+and the collector, and runs the cadence of docs/reference/algorithms.md §6: one training call per iteration
 of ``n_envs`` episodes once the buffer holds ``batch_size`` episodes, and a hard target copy
 whenever ``target_update_interval`` episodes have passed since the last one (checked after each
 training call). Subclasses set ``mixer`` and write ``train()``; :meth:`double_q_targets` gives
-the masked double-Q target values of algorithms.md §2.4.
+the masked double-Q target values of docs/reference/algorithms.md §2.4.
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
         use_layer_norm / use_orthogonal / gain: False / False / 0.01 (agent options).
         buffer_dtype: ``"auto"`` (float16 storage when lossless bounds allow), ``"float32"``, ``"float16"``, ``"uint8"``.
         use_per: prioritised replay is not implemented; only False is accepted (every preset keeps it off).
-        q_lambda: refused when True (the reference's defective path, algorithms.md §3 / §11.6).
+        q_lambda: refused when True (the reference's defective path, docs/reference/algorithms.md §3 / §11.6).
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingPolicy, "MlpPolicy": MlpValueMixingPolicy}
@@ -137,8 +137,8 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
                 optimizer_kwargs = {**(optimizer_kwargs or {}), "weight_decay": float(value)}
         if q_lambda:
             raise ValueError(
-                f"{type(self).__name__}: q_lambda=True is the reference's defective target (algorithms.md §3, §11.6) and is not offered; "
-                "td_lambda gives TD(λ) = Peng's Q(λ)"
+                f"{type(self).__name__}: q_lambda=True is the reference's defective target "
+                "(docs/reference/algorithms.md §3, §11.6) and is not offered; td_lambda gives TD(λ) = Peng's Q(λ)"
             )
         if use_per:
             raise NotImplementedError(
@@ -241,7 +241,7 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
         return qs, target_qs
 
     def double_q_targets(self, batch: EpisodeBatch, online_qs: torch.Tensor, target_qs: torch.Tensor | None = None) -> torch.Tensor:
-        """Target agent utilities at the greedy actions ``[B, T+1, N]`` (algorithms.md §2.4).
+        """Target agent utilities at the greedy actions ``[B, T+1, N]`` (docs/reference/algorithms.md §2.4).
 
         ``ū = argmax over available actions`` of the online ``online_qs`` (detached) when ``double_q``,
         else of the target network itself; the value comes from the target agent (``target_qs``

@@ -1,4 +1,4 @@
-"""YAML presets (algorithms.md §7), loadable by name: ``load_preset("qmix")``.
+"""YAML presets (docs/reference/algorithms.md §7), loadable by name: ``load_preset("qmix")``.
 
 A preset file holds ``algo`` (the algorithm name), an optional ``base`` preset it extends, a
 ``description`` and ``params`` (constructor keywords, in the reference's key names).

@@ -1,4 +1,4 @@
-"""The matrix-game reproduction of Hu et al. (algorithms.md §9.4, §10): ``depp reproduce matrix-games``.
+"""The matrix-game reproduction of Hu et al. (docs/reference/algorithms.md §9.4, §10): ``depp reproduce matrix-games``.
 
 Trains the algorithms (by default QMIX, VDN, IQL and OW-QMIX; every one with ``algos="all"``:
 QMIX, VDN, IQL, Qatten, QPLEX, OW-QMIX, CW-QMIX, RIIT, VMIX, LICA and DOP) on the non-monotonic game and on its shaped version over
@@ -26,7 +26,7 @@ GAMES = {
     "wqmix": "matrix_games/NonMonotonicWQMIX-v0",
 }
 
-#: the paper's learned QMIX tables (approximate, algorithms.md §9.4)
+#: the paper's learned QMIX tables (approximate, docs/reference/algorithms.md §9.4)
 PAPER_QMIX = {
     "nonmonotonic": [[-12.0, -12.0, -12.0], [-12.0, 0.0, 0.0], [-12.0, 0.0, 0.0]],
     "shaped": [[12.0, -0.3, -0.3], [-0.3, -0.3, -0.3], [-0.3, -0.3, -0.3]],

@@ -1,4 +1,4 @@
-"""Torch modules only: per-agent networks and mixers (algorithms.md §2, §4)."""
+"""Torch modules only: per-agent networks and mixers (docs/reference/algorithms.md §2, §4)."""
 
 from baselines.networks.agents import AGENTS, MLPAgent, RNNAgent, build_agent
 from baselines.networks.mixers import (

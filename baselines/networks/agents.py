@@ -1,4 +1,4 @@
-"""Per-agent networks shared by all agents (parameter sharing), algorithms.md §2.2.
+"""Per-agent networks shared by all agents (parameter sharing), docs/reference/algorithms.md §2.2.
 
 Both agents map agent inputs ``x_t^i = [o_t^i, onehot(u_{t-1}^i), onehot(i)]`` to one output per
 action. They offer two entry points:

@@ -1,4 +1,4 @@
-"""Centralised critics of the actor-critic algorithms (algorithms.md §4.7-4.10).
+"""Centralised critics of the actor-critic algorithms (docs/reference/algorithms.md §4.7-4.10).
 
 Every critic reads per-agent observations, the state and an action vector per agent ``p^i``
 (one-hot of the taken action, the policy's probabilities, or a continuous action), so the same
@@ -14,7 +14,7 @@ from baselines.networks.mixers import QMixer
 
 
 class RIITCritic(nn.Module):
-    """RIIT's monotonic mixing critic (algorithms.md §4.8).
+    """RIIT's monotonic mixing critic (docs/reference/algorithms.md §4.8).
 
     Per agent, with shared parameters: ``Q_i = MLP([o^i, onehot(i)?, p^i])`` with
     ``Linear(O + n + A, Hc) -> ReLU -> Linear(Hc, Hc) -> ReLU -> Linear(Hc, 1)``; then
@@ -64,7 +64,7 @@ class RIITCritic(nn.Module):
 
 
 class VMIXValueMixer(QMixer):
-    """VMIX's value mixer (algorithms.md §4.10): ``V_tot(s) = QMixer(s, [V_i]_i)``.
+    """VMIX's value mixer (docs/reference/algorithms.md §4.10): ``V_tot(s) = QMixer(s, [V_i]_i)``.
 
     2 hypernet layers, E = 32, Hh = 64, ``pos = |·|`` (``monotonic=False`` is the paper's ablation).
     ``obs_dim`` and ``action_dim`` are accepted for the common critic signature and unused.
@@ -86,7 +86,7 @@ class VMIXValueMixer(QMixer):
 
 
 class LICACritic(nn.Module):
-    """LICA's policy-mixing critic (algorithms.md §4.7): non-monotonic, hypernetworks on the state.
+    """LICA's policy-mixing critic (docs/reference/algorithms.md §4.7): non-monotonic, hypernetworks on the state.
 
     With ``p ∈ R^{n·A}`` the concatenated per-agent action vectors (one-hots or probabilities):
     ``W1 = reshape(Linear(S, Hl) -> ReLU -> Linear(Hl, n·A·E_L))``, ``b1 = Linear(S, E_L)``,
@@ -122,7 +122,7 @@ class LICACritic(nn.Module):
 
 
 class DOPCritic(nn.Module):
-    """DOP's decomposed critic (algorithms.md §4.9).
+    """DOP's decomposed critic (docs/reference/algorithms.md §4.9).
 
     Per agent, with shared parameters, on ``[s, o^i, onehot(i)]``:
     ``Linear(S + O + n, Hd) -> ReLU -> Linear(Hd, Hd) -> ReLU``, heads ``v = Linear(Hd, 1)`` and

@@ -1,4 +1,4 @@
-"""Mixing networks: ``Q_tot = Mix(s, Q_1..Q_n)`` (algorithms.md §4).
+"""Mixing networks: ``Q_tot = Mix(s, Q_1..Q_n)`` (docs/reference/algorithms.md §4).
 
 Every mixer has the call signature ``mixer(qs [..., n], states [..., S], **context) -> q_tot [...]``,
 so an algorithm plugs in by registering its class in :data:`MIXERS`. Mixers that need more than
@@ -67,7 +67,7 @@ class VDNMixer(nn.Module):
 
 
 class QMIXMixer(nn.Module):
-    """QMIX mixer, finetuned layout (algorithms.md §4.2).
+    """QMIX mixer, finetuned layout (docs/reference/algorithms.md §4.2).
 
     ``W1 = hyper_w1(s)`` (``Linear(S, Hh) -> ReLU -> Linear(Hh, n·E)``), ``b1 = Linear(S, E)``,
     ``W2 = hyper_w2(s)`` (``Linear(S, Hh) -> ReLU -> Linear(Hh, E)``), ``b2 = Linear(S, E) -> ReLU -> Linear(E, 1)``;
@@ -115,7 +115,7 @@ class QMIXMixer(nn.Module):
 
 
 class QMixer(nn.Module):
-    """QMIX mixer, original layout (algorithms.md §4.3; used by WQMIX).
+    """QMIX mixer, original layout (docs/reference/algorithms.md §4.3; used by WQMIX).
 
     ``hypernet_layers = 1``: ``hyper_w_1 = Linear(S, E·n)``, ``hyper_w_final = Linear(S, E)``;
     ``hypernet_layers = 2``: each is ``Linear(S, Hh) -> ReLU -> Linear(Hh, ·)``.
@@ -182,7 +182,7 @@ class QMixer(nn.Module):
 
 
 class QattenMixer(nn.Module):
-    """Qatten: multi-head attention over the agents' utilities (algorithms.md §4.4).
+    """Qatten: multi-head attention over the agents' utilities (docs/reference/algorithms.md §4.4).
 
     Per head h: query ``q_h = Linear(S, Q1) -> ReLU -> Linear(Q1, Q2)`` of the state, keys
     ``k_{h,i} = Linear(d_e, Q2)`` of agent i's feature vector ``e_i``, attention
@@ -267,7 +267,7 @@ class QattenMixer(nn.Module):
 
 
 class QPLEXMixer(nn.Module):
-    """QPLEX / DMAQ duplex-dueling mixer (algorithms.md §4.5).
+    """QPLEX / DMAQ duplex-dueling mixer (docs/reference/algorithms.md §4.5).
 
     Transformation ``w_i(s) = |Linear(S, Hh) -> ReLU -> Linear(Hh, n)|_i + 1e-10``,
     ``v_i(s) = (Linear(S, Hh) -> ReLU -> Linear(Hh, n))_i``; ``Q'_i = w_i Q_i + v_i`` and
@@ -361,7 +361,7 @@ class QPLEXMixer(nn.Module):
 
 
 class CentralQMixer(nn.Module):
-    """WQMIX's unrestricted central mixer ``Q̂*(s, u)`` (algorithms.md §4.6).
+    """WQMIX's unrestricted central mixer ``Q̂*(s, u)`` (docs/reference/algorithms.md §4.6).
 
     ``f = Linear(S + n·c, D) -> ReLU -> Linear(D, D) -> ReLU -> Linear(D, D) -> ReLU -> Linear(D, 1)`` on
     ``[s, Q̂_1(u^1), …, Q̂_n(u^n)]`` plus ``V(s) = Linear(S, D) -> ReLU -> Linear(D, 1)``; no constraint.

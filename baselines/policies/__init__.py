@@ -1,4 +1,4 @@
-"""SB3 ``BasePolicy`` hierarchy for the multi-agent algorithms (interfaces.md §10.1)."""
+"""SB3 ``BasePolicy`` hierarchy for the multi-agent algorithms (docs/reference/interfaces.md §10.1)."""
 
 from baselines.policies.actor_critic import (
     ActorCriticMixingPolicy,

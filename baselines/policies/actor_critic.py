@@ -1,9 +1,9 @@
 """``ActorCriticMixingPolicy``: shared actor (logits) + centralised critic + its target + two optimisers.
 
-The actor is the agent network of algorithms.md §2.2 with one logit per action; the critic is a
+The actor is the agent network of docs/reference/algorithms.md §2.2 with one logit per action; the critic is a
 name of :data:`baselines.networks.critics.CRITICS` (RIIT's monotonic mixing critic so far). The
 actor optimiser is ``policy.optimizer`` (SB3's name, stepped by the learning-rate schedule) and
-the critic's is ``policy.critic_optimizer``; both are saved (interfaces.md §10.3.8).
+the critic's is ``policy.critic_optimizer``; both are saved (docs/reference/interfaces.md §10.3.8).
 
 Continuous actions (a joint ``Box(n_agents, d)`` action space; RIIT only): the actor is
 deterministic, FACMAC-style. Its ``d`` outputs ``z`` are squashed into the action bounds,
@@ -205,7 +205,7 @@ class MlpActorCriticMixingPolicy(ActorCriticMixingPolicy):
 
 
 class ValueMixingActorPolicy(ActorCriticMixingPolicy):
-    """VMIX's policy (algorithms.md §2.2, §4.10, §5.7): each agent's GRU has a logit head and a value head.
+    """VMIX's policy (docs/reference/algorithms.md §2.2, §4.10, §5.7): each agent's GRU has a logit head and a value head.
 
     The actor's last layer has ``A + 1`` outputs: ``Linear(H, A)`` (logits) and ``Linear(H, 1)``
     (``V_i``) stacked into one layer (the same parameters and initialisation as two heads). The

@@ -1,8 +1,8 @@
 """``MultiAgentPolicy``: the common parent of the value-mixing and actor-critic-mixing policies.
 
 It owns what every decentralised policy of the library shares: the agent input
-``x_t^i = [o_t^i, onehot(u_{t-1}^i), onehot(i)]`` (algorithms.md §2.1), the recurrent ``predict``
-contract of interfaces.md §10.5, and the policy-only save/load (SB3's, without pickles) through
+``x_t^i = [o_t^i, onehot(u_{t-1}^i), onehot(i)]`` (docs/reference/algorithms.md §2.1), the recurrent ``predict``
+contract of docs/reference/interfaces.md §10.5, and the policy-only save/load (SB3's, without pickles) through
 ``_get_constructor_parameters``.
 
 With a continuous joint action space ``Box(n_agents, d)`` (RIIT only) the last action enters the
@@ -49,7 +49,7 @@ class MultiAgentPolicy(BasePolicy):
         lr_schedule: SB3 learning-rate schedule (the initial value builds the optimiser).
         n_agents, state_dim, n_actions: task sizes.
         hidden_size: agent hidden size H (``rnn_hidden_dim``).
-        obs_last_action / obs_agent_id: agent-input options (algorithms.md §2.1).
+        obs_last_action / obs_agent_id: agent-input options (docs/reference/algorithms.md §2.1).
         agent: ``"rnn"`` (GRU) or ``"mlp"``.
         use_layer_norm, use_orthogonal, gain: agent options (QMIX family).
         optimizer: ``"adam"`` or ``"rmsprop"``; ``optimizer_kwargs`` go to its constructor.
@@ -262,7 +262,7 @@ class MultiAgentPolicy(BasePolicy):
         deterministic: bool = False,
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-        """Recurrent predict (interfaces.md §10.5): ``(actions, (h [1, E·N, H], a_prev [E·N]))``.
+        """Recurrent predict (docs/reference/interfaces.md §10.5): ``(actions, (h [1, E·N, H], a_prev [E·N]))``.
 
         ``observation`` is ``(n_agents, O)`` or ``(n_envs, n_agents, O)`` (or a Dict with
         ``"observation"`` / ``"action_mask"``); ``action_masks`` is ``(…, n_agents, A)``; unavailable

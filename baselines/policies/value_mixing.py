@@ -163,7 +163,7 @@ class WeightedQMIXPolicy(ValueMixingPolicy):
     The central agent has the shape of the QMIX agent (same kind and inputs) with
     ``A · central_action_embed`` outputs and ``central_rnn_hidden_dim`` hidden units; the central
     mixer is :class:`~baselines.networks.mixers.CentralQMixer`. One optimiser steps all four
-    (algorithms.md §5.6); :meth:`update_target` copies all four.
+    (docs/reference/algorithms.md §5.6); :meth:`update_target` copies all four.
 
     Args:
         central_rnn_hidden_dim: hidden size of the central agent (64).

@@ -4,7 +4,7 @@
 - :class:`StarCraft2Env`: SMAC's single-battle ``MultiAgentEnv`` interface for pymarl-style code;
 - :class:`Scenario`: hand-placed battles for tests and experiments.
 
-Spec: battle.md; user guide: docs/battle.md.
+Rules: docs/reference/battle.md; user guide: docs/battle.md.
 """
 
 from depp_envs.battle.env import BattleEnv, StarCraft2Env, agent_names

@@ -4,7 +4,7 @@ The hottest parts of a step in a profile of random play on 3m, 5m_vs_6m and 27m_
 AI, the collision pairs, movement, weapons and the observation writer took about three quarters
 of a step), as one compiled loop over the battles each:
 
-- :func:`enemy_orders` is phase P1 for the standard enemy AI (battle.md §5 E4-E6): keep or drop
+- :func:`enemy_orders` is phase P1 for the standard enemy AI (docs/reference/battle.md §5 E4-E6): keep or drop
   each enemy's target, else acquire the nearest valid ally (ties: lowest slot), write the orders;
   the counterpart of :func:`depp_envs.battle.enemy_ai.update_enemy_orders` (healers and the
   ``attack_colossi`` order stay in numpy);
@@ -59,7 +59,7 @@ def _move_rect(
     Per unit, from the start-of-phase positions: steer at the target (out of reach) or the goal,
     the goal replaced by the nearest walkable cell centre when outside the rectangle, arrive at it
     within one step (a finished move becomes idle), then keep the new point if walkable, else
-    slide along x, then y, else stay (battle.md §4.4). ``rect`` is (cx0, cx1 + 1, cy0, cy1 + 1).
+    slide along x, then y, else stay (docs/reference/battle.md §4.4). ``rect`` is (cx0, cx1 + 1, cy0, cy1 + 1).
     Clamps are written ``a if a > b else b`` (max) and ``a if a < b else b`` (min): numpy's
     ``maximum``/``minimum`` return the second argument on ties, which fixes the sign of a zero.
     """
@@ -430,7 +430,7 @@ def _write_features(
     first: int,
     last: int,
 ) -> None:
-    """Masks, observations, states and agent liveness of the battles ``rows`` (battle.md §7.3-§7.5).
+    """Masks, observations, states and agent liveness of the battles ``rows`` (docs/reference/battle.md §7.3-§7.5).
 
     The flag combinations without pathing grid, terrain height, obs_instead_of_state and healers.
     ``ints``: n_agents, obs_all_health, own health block, ally Protoss, enemy Protoss, obs_last_action,

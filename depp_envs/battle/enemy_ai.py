@@ -1,4 +1,4 @@
-"""The scripted enemy that replaces SC2's built-in AI (battle.md §5), vectorised over battles.
+"""The scripted enemy that replaces SC2's built-in AI (docs/reference/battle.md §5), vectorised over battles.
 
 Every tick (phase P1), from the start-of-tick state, each alive enemy:
 

@@ -1,5 +1,5 @@
 """The battle task: :class:`BattleEnv` (the batched core, B battles of one map) and
-:class:`StarCraft2Env` (the SMAC-compatible single-battle adapter of battle.md §8.4).
+:class:`StarCraft2Env` (the SMAC-compatible single-battle adapter of docs/reference/battle.md §8.4).
 
 ``BattleEnv`` subclasses :class:`~depp_envs.core.batched.BatchedMultiAgentEnv`; the shared
 PettingZoo and Gymnasium adapters of ``depp_envs.core`` expose it, so it never writes its own.
@@ -47,7 +47,7 @@ class BattleEnv(BatchedMultiAgentEnv):
         move_amount: move-target offset of the four move actions.
         obs_all_health, obs_own_health, obs_last_action, obs_pathing_grid, obs_terrain_height,
         obs_instead_of_state, obs_timestep_number, state_last_action, state_timestep_number:
-            SMAC's observation/state flags (battle.md §7.9), SMAC's defaults.
+            SMAC's observation/state flags (docs/reference/battle.md §7.9), SMAC's defaults.
         reward_sparse, reward_only_positive, reward_death_value, reward_win, reward_defeat,
         reward_negative_scale, reward_scale, reward_scale_rate: SMAC's reward flags (§7.7).
         positive_reward_mode: ``"abs"`` (SMAC v1) or ``"clip"`` (SMACv2's max(r, 0)).
@@ -63,7 +63,7 @@ class BattleEnv(BatchedMultiAgentEnv):
         difficulty, game_version, replay_dir, replay_prefix, window_size_x, window_size_y, debug:
             accepted for SMAC compatibility, no effect.
         seed: root seed (battle b uses ``SeedSequence(seed, spawn_key=(b + env_index_offset,))``,
-            battle.md §8.2), applied at the first reset.
+            docs/reference/battle.md §8.2), applied at the first reset.
         env_index_offset: global index of battle 0 (so a B = 1 core can reproduce battle b of a batch).
         episode_limit / max_cycles: override the map's limit (agent steps).
         invalid_action, autoreset, copy_outputs, render_mode: see ``BatchedMultiAgentEnv``.
@@ -233,7 +233,7 @@ class BattleEnv(BatchedMultiAgentEnv):
         self.continuing_episode = continuing_episode
         self.report_episode_limit = report_episode_limit
         self.env_index_offset = int(env_index_offset)
-        #: battle.md §2.1: nE * death value + win bonus + enemy HP and shields
+        #: docs/reference/battle.md §2.1: nE * death value + win bonus + enemy HP and shields
         self.max_reward = self.n_enemies * self.reward_death_value + self.reward_win + layout.max_reward
         self.sim = BattleSim(layout, self.num_envs, cooldown_jitter=cooldown_jitter, spawn_jitter=float(spawn_jitter), kernel=kernel)
         B, nA, U = self.num_envs, self.n_agents, layout.n_units
@@ -265,7 +265,7 @@ class BattleEnv(BatchedMultiAgentEnv):
     def copy_seed_sequences(self, seed: int | None) -> list[np.random.SeedSequence]:
         """Battle b (global index ``g = b + env_index_offset``) is seeded with ``SeedSequence(seed, spawn_key=(g,))``.
 
-        battle.md §8.2: the stream of a battle depends only on the root seed and its global index, so
+        docs/reference/battle.md §8.2: the stream of a battle depends only on the root seed and its global index, so
         it does not depend on B, and runs with different root seeds share no stream (with
         ``seed + g``, seeds s and s + 1 of a B-battle batch would share B - 1 of their streams).
         """
@@ -387,10 +387,10 @@ class BattleEnv(BatchedMultiAgentEnv):
 
 
 class StarCraft2Env:
-    """SMAC's ``MultiAgentEnv`` interface over one battle (battle.md §8.4), for pymarl-style runners.
+    """SMAC's ``MultiAgentEnv`` interface over one battle (docs/reference/battle.md §8.4), for pymarl-style runners.
 
     ``StarCraft2Env(map_name="3m", **flags)`` accepts SMAC's constructor flags (and this project's
-    extras, battle.md §7.9). ``reset()`` returns ``(obs list, state)``; ``step(actions)`` returns
+    extras, docs/reference/battle.md §7.9). ``reset()`` returns ``(obs list, state)``; ``step(actions)`` returns
     ``(reward, terminated, info)`` with ``terminated`` True on timeouts too, ``info`` holding
     ``battle_won``, ``dead_allies``, ``dead_enemies`` and, on timeouts, ``episode_limit``.
     Unavailable actions are executed as stop (alive) / no-op (dead) by default

@@ -1,4 +1,4 @@
-"""SMAC v1 agent features (battle.md §7.3-§7.6): available actions, observations and the global state.
+"""SMAC v1 agent features (docs/reference/battle.md §7.3-§7.6): available actions, observations and the global state.
 
 :class:`FeatureFlags` holds SMAC's observation/state flags; :class:`FeatureBuilder` computes the
 sizes of §2.1 and writes masks, observations and states for all battles (or a subset) at once.
@@ -25,7 +25,7 @@ N_BASE_ACTIONS = 6  # no-op, stop, 4 moves
 
 @dataclass(frozen=True)
 class FeatureFlags:
-    """SMAC's observation and state flags (battle.md §7.9) with SMAC's defaults."""
+    """SMAC's observation and state flags (docs/reference/battle.md §7.9) with SMAC's defaults."""
 
     obs_all_health: bool = True
     obs_own_health: bool = True
@@ -41,7 +41,7 @@ class FeatureFlags:
 
 @dataclass(frozen=True)
 class FeatureSizes:
-    """Block sizes of one observation and of the state (battle.md §2.1 formulas)."""
+    """Block sizes of one observation and of the state (docs/reference/battle.md §2.1 formulas)."""
 
     n_actions: int
     move: int

@@ -1,4 +1,4 @@
-"""The decoded 32 x 32 walkability grids of the SMAC maps with walls (battle.md §2.3).
+"""The decoded 32 x 32 walkability grids of the SMAC maps with walls (docs/reference/battle.md §2.3).
 
 Row y = 31 first, leftmost character x = 0; legend: ``#`` blocked, ``~`` cliff (cliff-walkers
 only), ``0``-``2`` walkable with that cliff level, ``A``-``D`` walkable named points. The rows

@@ -1,4 +1,4 @@
-"""Maps as data (battle.md §2): units per side, spawn points, enemy order, episode limit, terrain.
+"""Maps as data (docs/reference/battle.md §2): units per side, spawn points, enemy order, episode limit, terrain.
 
 A :class:`MapSpec` describes a SMAC map; :func:`compile_map` turns it (or a test
 :class:`Scenario`, §8.5) into a :class:`BattleLayout`: the fixed slot order of the units (§7.1),
@@ -22,7 +22,7 @@ from depp_envs.core.checks import is_integer, is_real
 
 # ---------------------------------------------------------------------------------------- map types
 
-#: battle.md §7.6: ally bit order (also the index type order), enemy bit order by default and with
+#: docs/reference/battle.md §7.6: ally bit order (also the index type order), enemy bit order by default and with
 #: ``fix_type_bits=True``. Single-type map types have no bits.
 MAP_TYPES: dict[str, dict[str, tuple[str, ...]]] = {
     "marines": {"order": ("marine",), "ally": (), "enemy": (), "enemy_fixed": ()},
@@ -70,7 +70,7 @@ class Group:
 
 @dataclass(frozen=True)
 class EnemyOrder:
-    """The enemy side's order at reset (battle.md §2.2, §5).
+    """The enemy side's order at reset (docs/reference/battle.md §2.2, §5).
 
     ``kind="attack_move"`` sends every enemy to ``point`` (acquiring targets on the way);
     ``kind="none"`` leaves them without an order (they still acquire targets in range);
@@ -112,7 +112,7 @@ def _same(point_a, point_e, units, limit, races, map_type, terrain="band", enemy
 
 _A, _E = (9.0, 16.0), (23.0, 16.0)
 
-#: battle.md §2.1 / §2.2: the 13 open-field maps
+#: docs/reference/battle.md §2.1 / §2.2: the 13 open-field maps
 MAPS: dict[str, MapSpec] = {
     name: MapSpec(name=name, **data)
     for name, data in {
@@ -158,7 +158,7 @@ def _special(allies, enemies, limit, races, map_type, terrain, order) -> dict:
     }
 
 
-#: battle.md §2.1 / §2.2: maps with walls whose units and mechanics exist in the engine
+#: docs/reference/battle.md §2.1 / §2.2: maps with walls whose units and mechanics exist in the engine
 MAPS.update(
     {
         name: MapSpec(name=name, **data)
@@ -377,7 +377,7 @@ def get_map(name: str) -> MapSpec:
 
 @dataclass
 class Scenario:
-    """A hand-placed battle for tests and experiments (battle.md §8.5).
+    """A hand-placed battle for tests and experiments (docs/reference/battle.md §8.5).
 
     Args:
         units: ``(unit name, side, x, y)`` per unit, side ``"ally"`` or ``"enemy"``; slots follow this
@@ -443,7 +443,7 @@ class BattleLayout:
 
     @property
     def max_reward(self) -> float:
-        """battle.md §2.1 before the reward_death_value / reward_win terms: enemy HP + shields."""
+        """docs/reference/battle.md §2.1 before the reward_death_value / reward_win terms: enemy HP + shields."""
         enemy = self.type_ids[self.n_agents :]
         return float(np.sum(UNIT_TABLE.hp[enemy] + UNIT_TABLE.shield[enemy]))
 

@@ -1,4 +1,4 @@
-"""Global path planning tables of battle.md §4.3, per traversable grid and mobility class.
+"""Global path planning tables of docs/reference/battle.md §4.3, per traversable grid and mobility class.
 
 For a 32 x 32 traversable grid (one mobility class of one map) this module builds, once per
 process (cached by the grid's bytes):
@@ -23,7 +23,7 @@ import numpy as np
 
 N_CELLS = 1024
 SIDE = 32
-#: neighbour order for next-hop ties (battle.md §4.3): E, N, W, S, NE, NW, SW, SE
+#: neighbour order for next-hop ties (docs/reference/battle.md §4.3): E, N, W, S, NE, NW, SW, SE
 DIRS = ((1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (-1, 1), (-1, -1), (1, -1))
 COSTS = (1.0, 1.0, 1.0, 1.0, math.sqrt(2.0), math.sqrt(2.0), math.sqrt(2.0), math.sqrt(2.0))
 LOS_STEP = 0.1

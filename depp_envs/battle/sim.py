@@ -1,4 +1,4 @@
-"""The batched battle engine: B independent battles of one map, stepped tick by tick (battle.md §3-§6).
+"""The batched battle engine: B independent battles of one map, stepped tick by tick (docs/reference/battle.md §3-§6).
 
 State is a struct of arrays of shape ``(B, U)`` (allies first, then enemies; slots never move, dead
 units stay in place with ``alive`` False). One tick (1/16 game second) runs the phases of §6 for all
@@ -57,20 +57,20 @@ def resolve_kernel(kernel: str) -> str:
     return "numba" if kernel == "auto" else kernel
 
 
-# order kinds (battle.md §4.1)
+# order kinds (docs/reference/battle.md §4.1)
 IDLE, MOVE, ATTACK, HEAL, ATTACK_MOVE = 0, 1, 2, 3, 4
 
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _MIX1 = np.uint64(0xBF58476D1CE4E5B9)
 _MIX2 = np.uint64(0x94D049BB133111EB)
 _NO_HIT = -(10**9)  # "no last hit" tick
-# special weapons (battle.md §3.3)
+# special weapons (docs/reference/battle.md §3.3)
 LINE_HALF_LENGTH, LINE_HALF_WIDTH = 0.15, 1.4  # Colossus: rectangle along / across the attack line
 SPLASH_RADIUS = 2.2  # Baneling: centre-to-edge radius of the explosion
 
 
 def splitmix_uniform(key: np.ndarray, slot: np.ndarray, counter: np.ndarray) -> np.ndarray:
-    """Counter-based uniforms in [0, 1) (battle.md §8.2): SplitMix64 of key + golden * (2^32 slot + counter + 1)."""
+    """Counter-based uniforms in [0, 1) (docs/reference/battle.md §8.2): SplitMix64 of key + golden * (2^32 slot + counter + 1)."""
     with np.errstate(over="ignore"):
         z = key.astype(np.uint64) + _GOLDEN * ((slot.astype(np.uint64) << np.uint64(32)) + counter.astype(np.uint64) + np.uint64(1))
         z = (z ^ (z >> np.uint64(30))) * _MIX1
@@ -320,7 +320,7 @@ class BattleSim:
 
     # ------------------------------------------------------------------ agent orders
     def issue_actions(self, actions: np.ndarray, move_amount: float) -> None:
-        """Turn SMAC actions ``[B, n_agents]`` into ally orders (battle.md §7.2)."""
+        """Turn SMAC actions ``[B, n_agents]`` into ally orders (docs/reference/battle.md §7.2)."""
         nA = self.n_agents
         a = actions
         kind = self.order_kind[:, :nA]
@@ -408,7 +408,7 @@ class BattleSim:
         )
 
     def tick(self) -> None:
-        """Advance every battle by one tick (phases P1-P8 of battle.md §6)."""
+        """Advance every battle by one tick (phases P1-P8 of docs/reference/battle.md §6)."""
         if self.layout.enemy_ai:
             enemy_ai.update_enemy_orders(self)  # P1
         self._move()  # P2, P3

@@ -1,4 +1,4 @@
-"""Terrain: the 32 x 32 walkability grid, cliff levels and goal steering (battle.md §2.3, §4.2-§4.4).
+"""Terrain: the 32 x 32 walkability grid, cliff levels and goal steering (docs/reference/battle.md §2.3, §4.2-§4.4).
 
 A :class:`Terrain` is built from a layout name (``"band"``, ``"open"``) or from a grid in the
 spec's legend (``#`` blocked, ``~`` cliff, ``0``-``2`` walkable with that level, ``A``-``D`` named
@@ -157,7 +157,7 @@ class Terrain:
     def resolve_goals(
         self, mobility: int, px: np.ndarray, py: np.ndarray, qx: np.ndarray, qy: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Steps 1-3 of battle.md §4.4 for units of one mobility class.
+        """Steps 1-3 of docs/reference/battle.md §4.4 for units of one mobility class.
 
         Returns ``(qx', qy', aim_x, aim_y)``: the goal after clamping and replacement by the nearest
         traversable cell centre of the unit's component, and the point to steer at this tick.

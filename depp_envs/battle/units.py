@@ -1,4 +1,4 @@
-"""Unit statistics as one data table (battle.md §3.1).
+"""Unit statistics as one data table (docs/reference/battle.md §3.1).
 
 Every number is in game-second units (SC2 editor values as in SMAC's map files): speeds per game
 second, weapon cooldowns in ticks of 1/16 game second. The engine never branches on a unit's name;
@@ -11,9 +11,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-# mobility classes (battle.md §2.3)
+# mobility classes (docs/reference/battle.md §2.3)
 GROUND, CLIFF_WALKER, AIR, STRUCTURE = 0, 1, 2, 3
-# weapon effects (battle.md §3.3)
+# weapon effects (docs/reference/battle.md §3.3)
 EFFECT_SINGLE, EFFECT_LINE, EFFECT_SPLASH, EFFECT_HEAL = 0, 1, 2, 3
 # races
 TERRAN, PROTOSS, ZERG = "T", "P", "Z"
@@ -56,7 +56,7 @@ class UnitType:
     cooldown_normaliser: float  # SMAC's "observed maximum" cooldown (state feature)
 
 
-#: battle.md §3.1: (id, name, race, HP, shield, armor, Light, Armored, Biological, Mechanical, Massive,
+#: docs/reference/battle.md §3.1: (id, name, race, HP, shield, armor, Light, Armored, Biological, Mechanical, Massive,
 #: Structure, speed, radius, class, sight, Zerg regeneration, energy start/max/regen, damage, +Light,
 #: +Armored, hits, effect, cooldown ticks, range, acquire, targets ground, targets air, normaliser)
 UNIT_TYPES: tuple[UnitType, ...] = (
@@ -85,10 +85,10 @@ UNIT_TYPES: tuple[UnitType, ...] = (
 
 UNIT_IDS: dict[str, int] = {u.name: u.type_id for u in UNIT_TYPES}
 
-#: enemy Medivacs move at the base-game speed (battle.md §3.1), the ally copy at 2.75
+#: enemy Medivacs move at the base-game speed (docs/reference/battle.md §3.1), the ally copy at 2.75
 ENEMY_SPEED_OVERRIDES: dict[str, float] = {"medivac": 2.5}
 
-#: regeneration constants (battle.md §3.4), per tick
+#: regeneration constants (docs/reference/battle.md §3.4), per tick
 SHIELD_REGEN_DELAY_TICKS = 160
 SHIELD_REGEN_PER_TICK = 2.0 / 16.0
 ZERG_REGEN_PER_TICK = 0.2734 / 16.0

@@ -1,4 +1,4 @@
-"""Continuous Predator-Prey (FACMAC 3a / 6a / 9a) with the heuristic prey (specs/continuous_pp.md).
+"""Continuous Predator-Prey (FACMAC 3a / 6a / 9a) with the heuristic prey (docs/reference/continuous_pp.md).
 
 >>> from depp_envs.continuous_pp import ContinuousPredatorPrey
 >>> env = ContinuousPredatorPrey("3a", num_envs=256)

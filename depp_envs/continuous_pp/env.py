@@ -1,12 +1,12 @@
 """Continuous Predator-Prey (FACMAC 3a / 6a / 9a) as a :class:`BatchedMultiAgentEnv`.
 
-The rules are in ``specs/continuous_pp.md``: N learning predators chase M scripted prey among L
+The rules are in ``docs/reference/continuous_pp.md``: N learning predators chase M scripted prey among L
 immovable landmarks on an unbounded plane; 2-D force actions; contact forces between every pair
 of entities; a heuristic prey that flees to the best of S sampled points; partial observations
 within a view radius of 1.5; a team reward of 10 per overlapping (predator, prey) pair per step;
 episodes of 25 steps that always end by truncation.
 
-One step (spec §2): predator forces from the actions, prey forces from the heuristic (positions
+One step (docs/reference/continuous_pp.md §2): predator forces from the actions, prey forces from the heuristic (positions
 at the start of the step), contact forces, semi-implicit integration, then observations, state
 and reward from the new positions.
 """
@@ -30,7 +30,7 @@ from depp_envs.core.batched import BatchedMultiAgentEnv, check_unknown_kwargs, r
 from depp_envs.core.checks import check_bool, check_int, check_real
 from depp_envs.core.random import CopyStreams
 
-#: scenario -> (predators, prey, landmarks), spec §1
+#: scenario -> (predators, prey, landmarks), docs/reference/continuous_pp.md §1
 SCENARIOS: dict[str, tuple[int, int, int]] = {"3a": (3, 1, 2), "6a": (6, 2, 4), "9a": (9, 3, 6)}
 ACTION_MODES = ("continuous", "discrete")
 SCORE_FUNCTIONS = ("min",)
@@ -38,9 +38,9 @@ EPISODE_LIMIT = 25
 VIEW_RADIUS = 1.5
 PREY_SAMPLES = 100
 CATCH_REWARD = 10.0
-#: discrete mode (spec §7): 0 no-op, 1 -x, 2 +x, 3 -y, 4 +y, each times the accel 3.0
+#: discrete mode (docs/reference/continuous_pp.md §7): 0 no-op, 1 -x, 2 +x, 3 -y, 4 +y, each times the accel 3.0
 DISCRETE_DIRECTIONS = np.array([[0.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]], dtype=np.float64)
-#: reset distributions (spec §3): agents U(-1, 1), landmarks U(-0.9, 0.9) per coordinate
+#: reset distributions (docs/reference/continuous_pp.md §3): agents U(-1, 1), landmarks U(-0.9, 0.9) per coordinate
 AGENT_SPAWN = 1.0
 LANDMARK_SPAWN = 0.9
 
@@ -60,7 +60,7 @@ def _count(name: str, value: Any, minimum: int) -> int:
 
 
 def catch_reward(distances: np.ndarray, axis: int | tuple[int, ...] | None = None) -> np.ndarray:
-    """Team reward from (prey, predator) centre distances: 10 per pair closer than 0.125 (spec §9).
+    """Team reward from (prey, predator) centre distances: 10 per pair closer than 0.125 (docs/reference/continuous_pp.md §9).
 
     The comparison is strict: 0.1249 counts, 0.125 and 0.1251 do not. The count runs over
     ``axis`` (all axes by default); the result is float64.
@@ -80,7 +80,7 @@ def _transpose_into(dst: np.ndarray, src: np.ndarray, rows: int = 1024, cols: in
 
 
 class ContinuousPredatorPrey(BatchedMultiAgentEnv):
-    """B copies of FACMAC's continuous predator-prey with the heuristic prey (spec continuous_pp.md).
+    """B copies of FACMAC's continuous predator-prey with the heuristic prey (docs/reference/continuous_pp.md).
 
     Args:
         scenario: ``"3a"`` (default), ``"6a"`` or ``"9a"``: 3/6/9 predators, 1/2/3 prey, 2/4/6 landmarks.
@@ -294,7 +294,8 @@ class ContinuousPredatorPrey(BatchedMultiAgentEnv):
         if self.discrete:
             direction = DISCRETE_DIRECTIONS[actions]  # [B, N, 2]
         else:
-            direction = np.clip(actions, -1.0, 1.0)  # the core validated (or clipped) already; the env clips itself (spec §4)
+            # the core validated (or clipped) already; the env clips itself (docs/reference/continuous_pp.md §4)
+            direction = np.clip(actions, -1.0, 1.0)
         np.multiply(direction.T, PREDATOR_ACCEL, out=force[:, :N])
         # 2. prey forces from the heuristic, on the positions at the start of the step
         if not self._pp_fresh:

@@ -1,4 +1,4 @@
-"""Particle-world physics of Continuous Predator-Prey, batched over B copies (spec §1-§2).
+"""Particle-world physics of Continuous Predator-Prey, batched over B copies (docs/reference/continuous_pp.md §1-§2).
 
 Layout: positions and velocities are stored **entity-major**, ``[2, E, B]`` (coordinate, entity,
 copy), so that every numpy operation runs along the long copy axis. The contact pairs
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# ----------------------------------------------------------------------------- constants (spec §1-§2)
+# ----------------------------------------------------------------------------- constants (docs/reference/continuous_pp.md §1-§2)
 DT = 0.1
 DAMPING = 0.25
 CONTACT_FORCE = 100.0
@@ -27,7 +27,7 @@ LANDMARK_SIZE = 0.2
 PREDATOR_MAX_SPEED = 1.0
 PREY_MAX_SPEED = 1.3
 PREDATOR_ACCEL = 3.0
-#: the prey's accel of the reference scenario; never applied (scripted forces bypass it, spec §5)
+#: the prey's accel of the reference scenario; never applied (scripted forces bypass it, docs/reference/continuous_pp.md §5)
 PREY_ACCEL = 4.0
 #: a predator and a prey overlap (reward, prey invalidation) below this centre distance
 CATCH_DISTANCE = PREDATOR_SIZE + PREY_SIZE
@@ -42,7 +42,7 @@ LOG1P_IDENTITY = 1e-17
 
 
 def softplus_penetration(gap: np.ndarray) -> np.ndarray:
-    """``k * softplus(-gap / k)`` with ``k = 0.001`` (spec §2.3), on any array of ``gap = d - d_min``.
+    """``k * softplus(-gap / k)`` with ``k = 0.001`` (docs/reference/continuous_pp.md §2.3), on any array of ``gap = d - d_min``.
 
     A plain reference evaluation (allocating), used by tests and documentation; the batched step
     computes the same expression in place.
@@ -86,7 +86,7 @@ class ParticleWorld:
         self.vel = np.zeros((2, E, B), dtype=np.float64)
 
         # pairs (a, a + s) grouped by shift s; landmark-landmark pairs exchange no force (forces on
-        # landmarks are dropped, spec §2.3) and are left out, so a < A in every pair
+        # landmarks are dropped, docs/reference/continuous_pp.md §2.3) and are left out, so a < A in every pair
         groups = []
         offset = 0
         pairs = []
@@ -115,7 +115,7 @@ class ParticleWorld:
 
     # ------------------------------------------------------------------------- forces
     def contact_forces(self) -> np.ndarray:
-        """``[2, A, B]`` contact forces on the movable entities at the current positions (spec §2.3).
+        """``[2, A, B]`` contact forces on the movable entities at the current positions (docs/reference/continuous_pp.md §2.3).
 
         For each pair: ``pen = k * softplus(-(d - d_min) / k)`` and ``f = contact_force * pen * (p_a - p_b) / d``,
         ``+f`` on a and ``-f`` on b; ``f = 0`` where ``d = 0``. No distance cut-off (beyond the
@@ -168,7 +168,7 @@ class ParticleWorld:
 
     # ------------------------------------------------------------------------- integration
     def integrate(self, force: np.ndarray) -> None:
-        """Semi-implicit step of the movable entities with total force ``[2, A, B]`` (spec §2.4).
+        """Semi-implicit step of the movable entities with total force ``[2, A, B]`` (docs/reference/continuous_pp.md §2.4).
 
         ``v <- v (1 - damping)``; ``v <- v + F / m * dt``; cap ``|v|`` at the max speed;
         ``p <- p + v * dt`` with the new velocity. Landmarks never move. ``force`` is used as

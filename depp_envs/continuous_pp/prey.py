@@ -1,4 +1,4 @@
-"""The scripted prey of Continuous Predator-Prey (spec §5, ``score_function = "min"``), batched.
+"""The scripted prey of Continuous Predator-Prey (docs/reference/continuous_pp.md §5, ``score_function = "min"``), batched.
 
 Each step, every prey q draws ``S`` candidate offsets ``o_k`` uniformly in the unit disk
 (``rho = sqrt(U)``, ``theta = 2 pi V``), finds its closest predator c (true positions, ties to the
@@ -146,7 +146,7 @@ class HeuristicPrey:
         return out
 
     def _exact(self, rows: np.ndarray, delta: np.ndarray, u_all: np.ndarray, v_all: np.ndarray, out: np.ndarray) -> None:
-        """The full rule of spec §5 (distances in float64) for the flat (prey, copy) ``rows``.
+        """The full rule of docs/reference/continuous_pp.md §5 (distances in float64) for the flat (prey, copy) ``rows``.
 
         Works on ``[K, S]`` arrays (samples innermost), one predator at a time, in place.
         """

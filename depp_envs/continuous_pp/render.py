@@ -1,4 +1,4 @@
-"""pygame-ce frames of Continuous Predator-Prey (spec §12): 700 x 700, camera on the origin.
+"""pygame-ce frames of Continuous Predator-Prey (docs/reference/continuous_pp.md §12): 700 x 700, camera on the origin.
 
 The visible range is ``max(1, max |coordinate|)`` of the copy's entities, plus a small margin so
 that entities on the edge stay whole. Predators are red, prey green, landmarks dark grey, each a

@@ -1,4 +1,4 @@
-"""The batched env contract and the adapters every task shares (DESIGN.md §3)."""
+"""The batched env contract and the adapters every task shares (docs/env_contract.md, docs/reference/interfaces.md §3-§9)."""
 
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step, check_unknown_kwargs, resolve_episode_limit
 from depp_envs.core.gym_adapter import GymmaEnv, JointActionEnv, make_gym_env

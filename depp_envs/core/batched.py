@@ -217,7 +217,7 @@ class BatchedMultiAgentEnv(abc.ABC):
         self._seeded = True
 
     def copy_seed_sequences(self, seed: int | None) -> list[np.random.SeedSequence]:
-        """The root seed material of every copy: copy j gets ``SeedSequence(seed + j)`` (interfaces.md §9)."""
+        """The root seed material of every copy: copy j gets ``SeedSequence(seed + j)`` (docs/reference/interfaces.md §9)."""
         return [s if isinstance(s, np.random.SeedSequence) else np.random.SeedSequence(s) for s in copy_seeds(seed, self.num_envs)]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None) -> Step:

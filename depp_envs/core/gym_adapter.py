@@ -1,9 +1,9 @@
 """Gymnasium views of one copy of a batched task: the joint-action env and the epymarl mode.
 
-- :class:`JointActionEnv` (interfaces.md §6): the whole team as one ``gymnasium.Env`` with a
+- :class:`JointActionEnv` (docs/reference/interfaces.md §6): the whole team as one ``gymnasium.Env`` with a
   ``Box(n_agents, O)`` observation and a ``MultiDiscrete`` (or stacked ``Box``) action, for SB3
   and any single-agent Gymnasium tool.
-- :class:`GymmaEnv` (interfaces.md §7): what epymarl's ``gymma`` wrapper expects: ``Tuple`` spaces,
+- :class:`GymmaEnv` (docs/reference/interfaces.md §7): what epymarl's ``gymma`` wrapper expects: ``Tuple`` spaces,
   ``n_agents``, a scalar team reward, a single ``truncated`` bool and numeric-only infos with
   ``episode_limit``.
 
@@ -95,7 +95,7 @@ class _SingleCopyGymEnv(gym.Env):
 
 
 class JointActionEnv(_SingleCopyGymEnv):
-    """The whole team as one Gymnasium env (interfaces.md §6).
+    """The whole team as one Gymnasium env (docs/reference/interfaces.md §6).
 
     Args:
         env: a single-copy ``BatchedMultiAgentEnv`` (built with ``autoreset=False``) or a registered id.
@@ -143,7 +143,7 @@ class JointActionEnv(_SingleCopyGymEnv):
 
 
 class GymmaEnv(_SingleCopyGymEnv):
-    """epymarl's ``gymma`` contract (interfaces.md §7): Tuple spaces and numeric-only infos.
+    """epymarl's ``gymma`` contract (docs/reference/interfaces.md §7): Tuple spaces and numeric-only infos.
 
     The reward is the team reward; with ``per_agent_reward`` it is a list with the team reward for
     every agent (what epymarl's ``common_reward=False`` expects: independent learners each get the
@@ -206,7 +206,7 @@ def make_gym_env(
         raise ValueError("per_agent_reward is a setting of the gymma mode (api='gymma')")
     invalid_action = config.pop("invalid_action", "noop")
     if api == "gymma" and config.get("action_mode") == "continuous":
-        config["action_mode"] = "discrete"  # epymarl has no continuous actions (interfaces.md §7)
+        config["action_mode"] = "discrete"  # epymarl has no continuous actions (docs/reference/interfaces.md §7)
     core = build_single_copy(batched_entry_point, invalid_action=invalid_action, render_mode=render_mode, **config)
     if api == "gymma":
         return GymmaEnv(core, render_mode=render_mode, per_agent_reward=per_agent_reward)

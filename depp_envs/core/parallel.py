@@ -72,7 +72,7 @@ def build_single_copy(
 
 
 class ParallelEnvAdapter(ParallelEnv):
-    """A PettingZoo ParallelEnv over one copy of a batched task (interfaces.md §3).
+    """A PettingZoo ParallelEnv over one copy of a batched task (docs/reference/interfaces.md §3).
 
     Args:
         env: a ``BatchedMultiAgentEnv`` with ``num_envs == 1`` built with ``autoreset=False``.

@@ -1,7 +1,7 @@
 """Per-copy random streams that can be drawn from for all copies at once.
 
 Every copy ``j`` of a batched environment owns its own ``numpy.random.Generator``
-(seeded with ``seed + j``, interfaces.md §9). Calling B generators one by one on every step
+(seeded with ``seed + j``, docs/reference/interfaces.md §9). Calling B generators one by one on every step
 would put a Python loop over environments in the hot path, so each copy's generator fills a
 private block of uniforms ahead of time and the block is consumed by vectorised slicing. When a
 draw needs more numbers than a copy has left, the unread tail moves to the front of the block and
@@ -121,7 +121,7 @@ _THREADED_REFILL_COPIES = 256
 
 
 def copy_seeds(seed: int | None, num_envs: int) -> list:
-    """Seeds for B copies: ``seed + j`` (interfaces.md §9), or fresh entropy when seed is None."""
+    """Seeds for B copies: ``seed + j`` (docs/reference/interfaces.md §9), or fresh entropy when seed is None."""
     if seed is None:
         return np.random.SeedSequence().spawn(num_envs)
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):

@@ -1,5 +1,5 @@
 """One ``register()`` call puts a task in the PettingZoo registry (parallel and AEC) and the
-Gymnasium registry under the same id (interfaces.md §2, §5)."""
+Gymnasium registry under the same id (docs/reference/interfaces.md §2, §5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Wrappers on the batched contract: reward transforms usable on any task (DESIGN.md §3, §4).
+"""Wrappers on the batched contract: reward transforms usable on any task (docs/env_contract.md).
 
 A wrapper is itself a :class:`BatchedMultiAgentEnv`, so everything that accepts a batched env
 (the algorithms, the PettingZoo and gymnasium adapters, ``make_batched``) accepts a wrapped one.

@@ -4,7 +4,7 @@
     >>> env = DiscretePredatorPrey(num_envs=64, preset="pred_prey_punish")
     >>> step = env.reset(seed=0)            # step.obs: [64, 8, 75], step.state: [64, 300]
 
-Rules: ``shared/specs/discrete_pp.md``; user guide: ``docs/discrete_pp.md``.
+Rules: ``docs/reference/discrete_pp.md``; user guide: ``docs/discrete_pp.md``.
 """
 
 from depp_envs.predator_prey.config import DEFAULTS, PRESETS, REFERENCE_ONLY, DiscretePPConfig

@@ -1,4 +1,4 @@
-"""Configuration of Discrete Predator-Prey: defaults, named presets and validation (discrete_pp.md §10-11).
+"""Configuration of Discrete Predator-Prey: defaults, named presets and validation (docs/reference/discrete_pp.md §10-11).
 
 The defaults are the values of pymarl2's ``stag_hunt.yaml`` (the "Discrete PP" setting), never
 the reference code's own fallbacks. Keys that the reference knows but this implementation does not
@@ -15,7 +15,7 @@ import numpy as np
 
 from depp_envs.core.checks import check_bool, check_int, check_real
 
-#: supported keys and their defaults (discrete_pp.md §10)
+#: supported keys and their defaults (docs/reference/discrete_pp.md §10)
 DEFAULTS: dict[str, Any] = {
     "world_shape": (10, 10),
     "n_agents": 8,
@@ -39,7 +39,7 @@ DEFAULTS: dict[str, Any] = {
     "prevent_cannibalism": True,
 }
 
-#: named presets: they differ only in ``miscapture_punishment`` (discrete_pp.md §11)
+#: named presets: they differ only in ``miscapture_punishment`` (docs/reference/discrete_pp.md §11)
 PRESETS: dict[str, dict[str, Any]] = {
     "pymarl2": {"miscapture_punishment": 0.0},
     "dcg_punish_1": {"miscapture_punishment": -1.0},
@@ -84,7 +84,7 @@ ENV_NAME = "discrete_pp"
 
 @dataclass(frozen=True)
 class DiscretePPConfig:
-    """A validated configuration (every supported key of discrete_pp.md §10)."""
+    """A validated configuration (every supported key of docs/reference/discrete_pp.md §10)."""
 
     world_shape: tuple[int, int]
     n_agents: int
@@ -166,7 +166,7 @@ def check_reference_keys(extra: dict[str, Any]) -> dict[str, Any]:
             if not _equals_default(value, default):
                 raise ValueError(
                     f"{ENV_NAME}: {key}={value!r} is not supported; this implementation only accepts the default "
-                    f"{key}={default!r} (the reference option is outside the scope of discrete_pp.md)"
+                    f"{key}={default!r} (the reference option is outside the rules of docs/reference/discrete_pp.md)"
                 )
             continue
         left[key] = value

@@ -70,7 +70,7 @@ def _draw_for(stream: CopyStreams, copies: np.ndarray, k: int) -> np.ndarray:
 class DiscretePredatorPrey(BatchedMultiAgentEnv):
     """B copies of Discrete Predator-Prey: 8 predators must catch stags in pairs on a 10 x 10 grid.
 
-    Every configuration key of discrete_pp.md §10 is a keyword argument with the spec's default
+    Every configuration key of docs/reference/discrete_pp.md §10 is a keyword argument with its default
     (pymarl2's ``stag_hunt.yaml``); ``preset`` picks one of the named miscapture punishments of §11
     (an explicit ``miscapture_punishment`` wins over the preset).
 
@@ -80,7 +80,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
         world_shape, n_agents, n_stags, n_hare, agent_obs, capture_action, capture_action_conditions,
         capture_conditions, capture_freezes, capture_terminal, remove_frozen, miscapture_punishment,
         reward_stag, reward_hare, reward_collision, reward_time, episode_limit, p_stags_rest,
-        p_hare_rest, prevent_cannibalism: the game (discrete_pp.md §10).
+        p_hare_rest, prevent_cannibalism: the game (docs/reference/discrete_pp.md §10).
         max_cycles: PettingZoo alias of ``episode_limit`` (both given must agree).
         render_obs_windows: draw every active predator's observation window in ``render_rgb``.
         num_envs, invalid_action, autoreset, copy_outputs, render_mode: see ``BatchedMultiAgentEnv``.
@@ -516,7 +516,7 @@ class DiscretePredatorPrey(BatchedMultiAgentEnv):
 
     # ------------------------------------------------------------------------------- rendering
     def render_rgb(self, env_index: int = 0) -> np.ndarray:
-        """An ``(H * 32, W * 32, 3)`` uint8 picture of copy ``env_index`` (discrete_pp.md §12)."""
+        """An ``(H * 32, W * 32, 3)`` uint8 picture of copy ``env_index`` (docs/reference/discrete_pp.md §12)."""
         from depp_envs.predator_prey.render import draw_world
 
         if not 0 <= env_index < self.num_envs:

@@ -1,4 +1,4 @@
-"""pygame-ce picture of one Discrete Predator-Prey copy (discrete_pp.md §12).
+"""pygame-ce picture of one Discrete Predator-Prey copy (docs/reference/discrete_pp.md §12).
 
 Cells are ``CELL`` = 32 pixels. Grid lines are light grey; active predators are red squares with
 their index, frozen predators a grey square crossed in dark red at the cell where they froze

@@ -8,10 +8,10 @@ The world of every copy lives in two padded grids (all copies in one flat buffer
   blocks (a stag, a hare, a wall). A cell is free iff its class is 0, and the classes of the four
   neighbours of a prey form an 8-bit key;
 - the **presence grid** (``uint8``, three bytes per cell) is the (H, W, 3) occupancy grid of
-  discrete_pp.md §1: active predators, live stags, live hares. It is refreshed from the entity
+  docs/reference/discrete_pp.md §1: active predators, live stags, live hares. It is refreshed from the entity
   positions once per step; observations and the state are cut straight out of it.
 
-Every per-prey decision of discrete_pp.md §5.3 (the capture test, the miscapture punishment,
+Every per-prey decision of docs/reference/discrete_pp.md §5.3 (the capture test, the miscapture punishment,
 resting, the uniform choice among free directions) is one lookup in :func:`prey_outcome_table`
 indexed by (prey type, direction draw, key). Random orders come from a table of all
 permutations (:func:`permutation_table`) indexed by one uniform draw.
@@ -34,7 +34,7 @@ FROZEN = PREDATOR  # a frozen predator left on the grid (remove_frozen=False) bl
 # presence channels
 CH_PREDATOR, CH_STAG, CH_HARE = 0, 1, 2
 
-#: actions: index -> (drow, dcol) (discrete_pp.md §3)
+#: actions: index -> (drow, dcol) (docs/reference/discrete_pp.md §3)
 ACTION_NAMES = ("right", "down", "left", "up", "stay", "catch")
 MOVES = ((0, 1), (1, 0), (0, -1), (-1, 0))
 STAY, CATCH = 4, 5
@@ -83,7 +83,7 @@ class OutcomeIndex:
 
 
 def decide(cfg: DiscretePPConfig, prey_type: int, draw: int, key: int) -> tuple[bool, bool, int]:
-    """The rules of one prey turn (discrete_pp.md §5.3) for neighbour classes ``key``.
+    """The rules of one prey turn (docs/reference/discrete_pp.md §5.3) for neighbour classes ``key``.
 
     Returns ``(captured, miscaptured, direction)`` with direction 0-3 (move) or 4 (rest).
     ``draw`` is the direction draw in ``0..DRAWS-1``, or ``REST_COLUMN`` when the rest test fired.

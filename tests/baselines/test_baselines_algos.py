@@ -216,7 +216,7 @@ def test_from_preset_overrides_win_whatever_the_spelling():
     from baselines.algos import QMIX
 
     preset = QMIX.from_preset("qmix", env="matrix_games/NonMonotonic-v0")
-    assert preset.n_envs == 8 and preset.exploration_steps == 100_000  # the qmix preset (algorithms.md §presets)
+    assert preset.n_envs == 8 and preset.exploration_steps == 100_000  # the qmix preset (docs/reference/algorithms.md §presets)
     model = QMIX.from_preset("qmix", env="matrix_games/NonMonotonic-v0", n_envs=2, exploration_steps=100, learning_rate=5e-4)
     assert (model.n_envs, model.exploration_steps, model.learning_rate) == (2, 100, 5e-4)
     model = QMIX.from_preset("qmix", env="matrix_games/NonMonotonic-v0", batch_size_run=3, epsilon_anneal_time=7, lr=2e-4)

@@ -1,4 +1,4 @@
-"""Episode replay buffer: ring, padding, flags, compact dtypes and memory (algorithms.md §1)."""
+"""Episode replay buffer: ring, padding, flags, compact dtypes and memory (docs/reference/algorithms.md §1)."""
 
 from __future__ import annotations
 
@@ -110,7 +110,7 @@ def test_compact_dtypes_and_quantisation():
 def test_memory_estimate_matches_allocation_and_27m_target():
     buf = make_buffer(capacity=7, dtype="float16")
     assert buf.nbytes == MultiAgentEpisodeBuffer.estimate_nbytes(7, LIMIT, N, O, S, A, "float16")
-    # 27m_vs_30m (battle.md §2.1): 27 agents, obs 285, state 1170, 36 actions, limit 180; 5000 episodes
+    # 27m_vs_30m (docs/reference/battle.md §2.1): 27 agents, obs 285, state 1170, 36 actions, limit 180; 5000 episodes
     sizes = dict(capacity=5000, episode_limit=180, n_agents=27, obs_dim=285, state_dim=1170, n_actions=36)
     uint8 = MultiAgentEpisodeBuffer.estimate_nbytes(**sizes, buffer_dtype="uint8")
     reference = MultiAgentEpisodeBuffer.estimate_nbytes(**sizes, buffer_dtype="float32_pymarl")

@@ -5,7 +5,7 @@ indices (length-aware segments), mixers on the valid rows only with their state 
 one matrix product, TD(λ) as one multiply-add per step, batches gathered with torch. Each piece,
 and one whole gradient step, is compared here with the plain formulation written out directly
 (full padded unroll, ``bmm`` mixers through the ``nn.Sequential`` hypernetworks, the spec's
-recursion of algorithms.md §3 step by step): same loss and gradients up to float rounding.
+recursion of docs/reference/algorithms.md §3 step by step): same loss and gradients up to float rounding.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from baselines.networks.mixers import QMixer, QMIXMixer
 
 # ------------------------------------------------------------------------------ references (the plain formulation)
 def reference_qmix_mixer(mixer: QMIXMixer, qs: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
-    """algorithms.md §4.2 through the hypernetwork modules, ``bmm`` for the mixing products."""
+    """docs/reference/algorithms.md §4.2 through the hypernetwork modules, ``bmm`` for the mixing products."""
     n, E = mixer.n_agents, mixer.embed_dim
     q = qs.reshape(-1, 1, n)
     s = states.reshape(-1, mixer.state_dim)
@@ -42,7 +42,7 @@ def reference_qmix_mixer(mixer: QMIXMixer, qs: torch.Tensor, states: torch.Tenso
 
 
 def reference_qmixer(mixer: QMixer, qs: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
-    """algorithms.md §4.3 through the hypernetwork modules, ``bmm`` for the mixing products."""
+    """docs/reference/algorithms.md §4.3 through the hypernetwork modules, ``bmm`` for the mixing products."""
     n, E = mixer.n_agents, mixer.embed_dim
     q = qs.reshape(-1, 1, n)
     s = states.reshape(-1, mixer.state_dim)

@@ -1,4 +1,4 @@
-"""Agent networks, mixers and masked action selection (algorithms.md §2, §4, §12.2, §12.3, §12.5)."""
+"""Agent networks, mixers and masked action selection (docs/reference/algorithms.md §2, §4, §12.2, §12.3, §12.5)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""TD(λ) / Peng's Q(λ) targets against hand-computed λ-returns (algorithms.md §3, §12.1)."""
+"""TD(λ) / Peng's Q(λ) targets against hand-computed λ-returns (docs/reference/algorithms.md §3, §12.1)."""
 
 from __future__ import annotations
 

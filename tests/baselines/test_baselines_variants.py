@@ -169,7 +169,7 @@ def test_qatten_key_inputs_come_from_the_env_tensors():
         Qatten(env=SHAPED, qatten_key_input="state_slice", agent_own_state_size=2)
     with pytest.raises(ValueError, match="qatten_key_input"):
         Qatten(env=SHAPED, qatten_key_input="smac")
-    # the algorithms never import an environment package (algorithms.md §11.2)
+    # the algorithms never import an environment package (docs/reference/algorithms.md §11.2)
     for name in ("qatten", "qplex", "wqmix"):
         text = (pathlib.Path(baselines.__file__).parent / "algos" / f"{name}.py").read_text()
         assert "import smac" not in text and "depp_envs" not in text and "matrix_games" not in text
@@ -226,7 +226,7 @@ def test_depp_train_and_eval(algo, tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["n_episodes"] == 2
 
 
-# ------------------------------------------------------------------------------ matrix games (algorithms.md §9.4, §12.11)
+# ------------------------------------------------------------------------------ matrix games (docs/reference/algorithms.md §9.4, §12.11)
 
 
 @pytest.mark.parametrize("algo", ["ow_qmix", "cw_qmix"])

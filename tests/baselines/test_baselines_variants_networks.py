@@ -1,4 +1,4 @@
-"""Qatten, QPLEX and WQMIX networks: layer shapes, closed-form parameter counts, invariants (algorithms.md §4.3-4.6, §12)."""
+"""Qatten, QPLEX and WQMIX networks: layer shapes, closed-form parameter counts, invariants (docs/reference/algorithms.md §4.3-4.6, §12)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Ecosystem and episode-level checks of the battle task (battle.md §8, §9 A7/A8/A11/A12)."""
+"""Ecosystem and episode-level checks of the battle task (docs/reference/battle.md §8, §9 A7/A8/A11/A12)."""
 
 from __future__ import annotations
 
@@ -218,7 +218,7 @@ def test_copy_of_a_batch_equals_a_single_core_with_offset():
 
 
 def test_battles_are_seeded_by_root_seed_and_global_index():
-    # battle.md §8.2: battle b draws from SeedSequence(seed, spawn_key=(b + env_index_offset,)), so
+    # docs/reference/battle.md §8.2: battle b draws from SeedSequence(seed, spawn_key=(b + env_index_offset,)), so
     # battle 1 of root seed 5 and battle 0 of root seed 6 are different battles (with "seed + b"
     # they would be the same one)
     env = BattleEnv("3m", num_envs=3, env_index_offset=4)
@@ -305,7 +305,7 @@ def test_won_5m_vs_6m_episode_returns_exactly_20():
 
 @pytest.mark.parametrize("map_name", MAPS_13)
 def test_invariants_under_the_random_policy(map_name):
-    # battle.md §9 A10 (part-1 maps): centres on walkable cells and inside the map, HP and shields in range
+    # docs/reference/battle.md §9 A10 (part-1 maps): centres on walkable cells and inside the map, HP and shields in range
     env = BattleEnv(map_name, num_envs=8, copy_outputs=False)
     sim = env.sim
     rng = np.random.default_rng(5)
@@ -323,7 +323,7 @@ def test_invariants_under_the_random_policy(map_name):
 
 @pytest.mark.slow
 def test_determinism_over_2000_steps_with_autoresets():
-    # battle.md §9 A11 at full length
+    # docs/reference/battle.md §9 A11 at full length
     a = _rollout(BattleEnv("3m", num_envs=2), seed=31, n_steps=2000)
     b = _rollout(BattleEnv("3m", num_envs=2), seed=31, n_steps=2000)
     for sa, sb in zip(a, b):

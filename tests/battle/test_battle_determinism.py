@@ -1,4 +1,4 @@
-"""Determinism on a walled map over 2,000 steps with auto-resets (battle.md §8.2, §9 A11).
+"""Determinism on a walled map over 2,000 steps with auto-resets (docs/reference/battle.md §8.2, §9 A11).
 
 corridor has walls, a choke and path planning, 30 units and episodes of up to 400 steps, so 2,000
 steps cover several auto-resets per copy. Each global copy g draws its random available actions

@@ -1,4 +1,4 @@
-"""SMAC features on placed scenes: masks, observations, state, reward, termination (battle.md §7, §9 A2/A5/A6).
+"""SMAC features on placed scenes: masks, observations, state, reward, termination (docs/reference/battle.md §7, §9 A2/A5/A6).
 
 Golden vectors are written out by hand from §7.3-§7.5 (comments give the arithmetic).
 """

@@ -1,4 +1,4 @@
-"""Invariants on all 23 maps under the random policy (battle.md §9 A10, §7.3-§7.8).
+"""Invariants on all 23 maps under the random policy (docs/reference/battle.md §9 A10, §7.3-§7.8).
 
 Every copy of a batch plays uniformly random available actions with auto-reset until each copy
 has finished at least ``n_episodes / B`` episodes; after every step the checks below are made on

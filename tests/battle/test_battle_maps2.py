@@ -1,4 +1,4 @@
-"""The SMAC maps with walls and special units (battle.md §2, §5, §9 A4/A7/A10)."""
+"""The SMAC maps with walls and special units (docs/reference/battle.md §2, §5, §9 A4/A7/A10)."""
 
 from __future__ import annotations
 
@@ -113,14 +113,14 @@ def test_random_policy_wins_at_most_2_percent_of_200(map_name):
 @pytest.mark.xfail(
     strict=True,
     reason=(
-        "battle.md A7 asks <= 2%; the simulator, checked against the spec's Baneling, Zealot, enemy-AI, "
+        "docs/reference/battle.md A7 asks <= 2%; the simulator, checked against the spec's Baneling, Zealot, enemy-AI, "
         "spawn and layout rules, gives 27/200 (13.5%): 32 Banelings x 35 damage are 32 hits against the "
         "35 a lone-hit kill of 7 Zealots needs, and random Zealots drift apart so most blasts hit one "
         "Zealot (see docs/battle.md, Known differences)"
     ),
 )
 def test_random_policy_wins_at_most_2_percent_on_so_many_baneling():
-    # battle.md §9 A7 on the fixed seed set of the other maps' check (roots 1000-1099, actions from seed 123)
+    # docs/reference/battle.md §9 A7 on the fixed seed set of the other maps' check (roots 1000-1099, actions from seed 123)
     env = BattleEnv("so_many_baneling", num_envs=100, copy_outputs=False)
     rng = np.random.default_rng(123)
     n, wins, _ = run_episodes(env, lambda avail: random_available(avail, rng), 200, seed=1000)

@@ -1,4 +1,4 @@
-"""Engine mechanics on hand-placed scenes (battle.md §3-§6, §9 A3/A4).
+"""Engine mechanics on hand-placed scenes (docs/reference/battle.md §3-§6, §9 A3/A4).
 
 Unless stated: cooldown jitter off, spawn jitter 0, open terrain, enemy AI off (passive dummies).
 Every expected value is worked out by hand from the spec (comments show the arithmetic).
@@ -67,7 +67,7 @@ def test_move_order_arrives_and_becomes_idle():
 
 
 def test_goal_outside_the_band_is_replaced_by_the_nearest_cell_centre():
-    # battle.md §4.4 step 2: a move north from y = 22.9 targets (10.2, 24.9), cell (10, 24) is blocked,
+    # docs/reference/battle.md §4.4 step 2: a move north from y = 22.9 targets (10.2, 24.9), cell (10, 24) is blocked,
     # so the goal becomes the centre (10.5, 23.5) of the nearest walkable cell (10, 23)
     env = scene([("marine", "ally", 10.2, 22.9), ("marine", "enemy", 30.0, 12.0)], terrain="band")
     assert env.avail_actions[0, 0, 2]

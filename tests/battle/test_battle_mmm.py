@@ -1,4 +1,4 @@
-"""MMM / MMM2 features (battle.md §7.3-§7.6, §9 A2): a hand-placed MMM2 scene whose
+"""MMM / MMM2 features (docs/reference/battle.md §7.3-§7.6, §9 A2): a hand-placed MMM2 scene whose
 observation, state and mask vectors are written out by hand from the spec's feature layout, and
 the MMM unit-type bits with and without ``fix_type_bits``.
 

@@ -1,6 +1,6 @@
-"""Sizes, data tables and naming of the battle maps (battle.md §2.1, §3.1, §7.9).
+"""Sizes, data tables and naming of the battle maps (docs/reference/battle.md §2.1, §3.1, §7.9).
 
-Every expected number below is copied from battle.md (the §2.1 table, the §3.1 unit table) or
+Every expected number below is copied from docs/reference/battle.md (the §2.1 table, the §3.1 unit table) or
 computed by hand from the §2.1 size formulas; none is produced by the code under test.
 """
 
@@ -13,7 +13,7 @@ from depp_envs.battle import BattleEnv, StarCraft2Env, get_map
 from depp_envs.battle.maps import compile_map
 from depp_envs.battle.units import UNIT_TABLE
 
-# battle.md §2.1: map -> (n_agents, n_enemies, limit, n_actions, obs, state, max_reward)
+# docs/reference/battle.md §2.1: map -> (n_agents, n_enemies, limit, n_actions, obs, state, max_reward)
 SPEC_TABLE = {
     "3m": (3, 3, 60, 9, 30, 48, 365),
     "8m": (8, 8, 120, 14, 80, 168, 640),
@@ -65,7 +65,7 @@ FIVE_FLAGS = dict(
 
 
 def test_flag_variants_of_the_spec():
-    # battle.md §9 A1
+    # docs/reference/battle.md §9 A1
     env = BattleEnv("3m", **FIVE_FLAGS)
     assert (env.obs_dim, env.state_dim) == (67, 49)
     env = BattleEnv("3m", obs_instead_of_state=True, **FIVE_FLAGS)
@@ -122,7 +122,7 @@ def test_each_flag_changes_sizes_as_the_formula_says_2s3z(flags, obs, state):
 
 
 def test_unit_table_matches_spec_3_1():
-    # battle.md §3.1, body and weapon columns for the part-1 units (and the rest of the table)
+    # docs/reference/battle.md §3.1, body and weapon columns for the part-1 units (and the rest of the table)
     expected = {
         # name: (HP, shield, armor, speed, radius, damage, +light, +armored, hits, cooldown ticks, range, SMAC normaliser)
         "marine": (45, 0, 0, 2.25, 0.375, 6, 0, 0, 1, 13.8, 5, 15),
@@ -161,7 +161,7 @@ def test_agent_names_follow_smac_pettingzoo_wrapper():
 
 
 def test_spawn_layout_reference_extent():
-    # battle.md §2.4: 27m_vs_30m enemies lie within x 20.6-25.4, y 13.6-18.4 before jitter (pitch 0.8, 3 rings)
+    # docs/reference/battle.md §2.4: 27m_vs_30m enemies lie within x 20.6-25.4, y 13.6-18.4 before jitter (pitch 0.8, 3 rings)
     layout = compile_map(get_map("27m_vs_30m"))
     ex, ey = layout.base_x[27:], layout.base_y[27:]
     assert ex.min() == pytest.approx(20.6) and ex.max() == pytest.approx(25.4)

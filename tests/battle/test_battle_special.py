@@ -1,4 +1,4 @@
-"""Special weapons on hand-placed scenes (battle.md §3.3, §9 A4): Baneling splash and
+"""Special weapons on hand-placed scenes (docs/reference/battle.md §3.3, §9 A4): Baneling splash and
 death bursts, Colossus line splash. Cooldown and spawn jitter off, open terrain, enemy AI off.
 Every expected value is worked out by hand from the spec (comments show the arithmetic).
 """

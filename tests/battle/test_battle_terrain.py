@@ -1,4 +1,4 @@
-"""Terrain grids and global path planning (battle.md §2.3, §4.3-§4.4, §9 A9/A10).
+"""Terrain grids and global path planning (docs/reference/battle.md §2.3, §4.3-§4.4, §9 A9/A10).
 
 Expected values are read off the spec's grids or worked out by hand (comments show the
 arithmetic); bounds on travel times come from hand-drawn walkable polylines, never from the

@@ -1,4 +1,4 @@
-"""Continuous Predator-Prey through the ecosystem APIs (interfaces.md §3-§7), seeding and bad input."""
+"""Continuous Predator-Prey through the ecosystem APIs (docs/reference/interfaces.md §3-§7), seeding and bad input."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from depp_envs import continuous_pp_v0  # noqa: E402
 from depp_envs.continuous_pp import ContinuousPredatorPrey  # noqa: E402
 
 # the plane is unbounded, so the observation and state Boxes are infinite: PettingZoo and
-# Gymnasium warn about it, which is expected (interfaces.md §5.4)
+# Gymnasium warn about it, which is expected (docs/reference/interfaces.md §5.4)
 pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")
 
 SCENARIOS = ["3a", "6a", "9a"]
@@ -136,7 +136,7 @@ def test_gymnasium_check_env_joint(env_id):
 
     env = gym.make(env_id)
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*infinite.*")  # unbounded plane: accepted (interfaces.md §5.4)
+        warnings.filterwarnings("ignore", message=".*infinite.*")  # unbounded plane: accepted (docs/reference/interfaces.md §5.4)
         warnings.filterwarnings("ignore", message=".*Box observation space.*")
         check_env(env.unwrapped)
     if "discrete" in env_id:

@@ -1,4 +1,4 @@
-"""Observations, state, reward and episode of Continuous Predator-Prey (spec §6, §8-§10; tests 1, 7-9)."""
+"""Observations, state, reward and episode of Continuous Predator-Prey (docs/reference/continuous_pp.md §6, §8-§10; tests 1, 7-9)."""
 
 from __future__ import annotations
 

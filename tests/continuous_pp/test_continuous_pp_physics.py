@@ -1,4 +1,4 @@
-"""Physics of Continuous Predator-Prey against hand-computed values (spec §1-§2, §4, §7; tests 2-4, 10).
+"""Physics of Continuous Predator-Prey against hand-computed values (docs/reference/continuous_pp.md §1-§2, §4, §7; tests 2-4, 10).
 
 Every expected number here is worked out by hand from the spec's constants (dt 0.1, damping 0.25,
 accel 3.0, contact force 100, margin 0.001, sizes 0.075 / 0.05 / 0.2, max speed 1.0 / 1.3), not
@@ -154,7 +154,7 @@ def _contact_scene(env, scene, gap):
 def test_contact_force_matches_the_formula(make_env, scene, gap):
     env = make_env(scenario="3a")
     _contact_scene(env, scene, gap)
-    # direct evaluation of spec §2.3: pen = k log(1 + exp(-gap / k)), f = 100 pen along the axis
+    # direct evaluation of docs/reference/continuous_pp.md §2.3: pen = k log(1 + exp(-gap / k)), f = 100 pen along the axis
     k = 0.001
     pen = k * math.log1p(math.exp(-gap / k))
     force = 100.0 * pen
@@ -167,7 +167,7 @@ def test_contact_force_matches_the_formula(make_env, scene, gap):
 
 
 def test_contact_force_worked_example():
-    """Overlap 0.01: z = 10, softplus(10) = 10.0000453989..., so f = 1.00000453989 (spec §2.3)."""
+    """Overlap 0.01: z = 10, softplus(10) = 10.0000453989..., so f = 1.00000453989 (docs/reference/continuous_pp.md §2.3)."""
     pen = physics.softplus_penetration(np.array([-0.01, 0.01]))
     assert pen[0] == pytest.approx(0.0100000453989, rel=1e-10)
     # "at d - d_min = 0.01 the penetration term is about 4.5e-8"

@@ -1,7 +1,7 @@
-"""The heuristic prey (spec §5; tests 5-6): flee to the best sampled point, unscaled force.
+"""The heuristic prey (docs/reference/continuous_pp.md §5; tests 5-6): flee to the best sampled point, unscaled force.
 
 The prey force of the last step is ``env.prey_forces`` and the candidate point it chose is the
-prey's position at the start of that step plus the force (spec §5.6: the force is the offset).
+prey's position at the start of that step plus the force (docs/reference/continuous_pp.md §5.6: the force is the offset).
 """
 
 from __future__ import annotations

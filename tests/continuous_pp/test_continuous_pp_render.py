@@ -1,4 +1,4 @@
-"""Rendering of Continuous Predator-Prey (spec §12): 700 x 700 uint8 frames, headless."""
+"""Rendering of Continuous Predator-Prey (docs/reference/continuous_pp.md §12): 700 x 700 uint8 frames, headless."""
 
 from __future__ import annotations
 

@@ -44,12 +44,12 @@ def act(env: DiscretePredatorPrey, *actions: int):
 
 
 def obs_index(i: int, j: int, channel: int, wx: int = 5) -> int:
-    """Index of window cell (i, j), channel ``channel`` in a flattened observation (discrete_pp.md §7)."""
+    """Index of window cell (i, j), channel ``channel`` in a flattened observation (docs/reference/discrete_pp.md §7)."""
     return (i * wx + j) * 3 + channel
 
 
 def state_index(row: int, col: int, channel: int, width: int = 10) -> int:
-    """Index of grid cell (row, col), channel ``channel`` in the flattened state (discrete_pp.md §8)."""
+    """Index of grid cell (row, col), channel ``channel`` in the flattened state (docs/reference/discrete_pp.md §8)."""
     return (row * width + col) * 3 + channel
 
 
@@ -80,7 +80,7 @@ class RecordedDraws:
 
 
 class ReferenceModel:
-    """An independent, deliberately plain transcription of discrete_pp.md §5 for one copy.
+    """An independent, deliberately plain transcription of docs/reference/discrete_pp.md §5 for one copy.
 
     It consumes the same uniforms as the env, with the env's documented use of them: the
     predator order is permutation number ``floor(u * n!)`` (lexicographic) when ``n <= 8``, else the

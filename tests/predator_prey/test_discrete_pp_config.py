@@ -1,4 +1,4 @@
-"""Discrete PP configuration: spec defaults, presets, sizes and refusal of bad input (discrete_pp.md §3, §7-8, §10-11)."""
+"""Discrete PP configuration: spec defaults, presets, sizes and refusal of bad input (docs/reference/discrete_pp.md §3, §7-8, §10-11)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from depp_envs.predator_prey import DEFAULTS, PRESETS, REFERENCE_ONLY, DiscretePredatorPrey
 
-# discrete_pp.md §10, typed in from the spec table (not read from the code)
+# docs/reference/discrete_pp.md §10, typed in from the spec table (not read from the code)
 SPEC_DEFAULTS = {
     "world_shape": [10, 10],
     "n_agents": 8,
@@ -33,7 +33,7 @@ SPEC_DEFAULTS = {
     "prevent_cannibalism": True,
 }
 
-# discrete_pp.md §11
+# docs/reference/discrete_pp.md §11
 SPEC_PRESETS = {
     "pymarl2": 0.0,
     "dcg_punish_1": -1.0,
@@ -43,7 +43,7 @@ SPEC_PRESETS = {
     "dcg_punish_2": -2.0,
 }
 
-# discrete_pp.md §10, the reference keys accepted only at their default value
+# docs/reference/discrete_pp.md §10, the reference keys accepted only at their default value
 SPEC_REFERENCE_ONLY = {
     "agent_move_block": [0, 1, 2],
     "toroidal": False,

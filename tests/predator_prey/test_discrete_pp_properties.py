@@ -1,4 +1,4 @@
-"""Discrete PP properties under random play (discrete_pp.md §9, §14 test 12)."""
+"""Discrete PP properties under random play (docs/reference/discrete_pp.md §9, §14 test 12)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Discrete PP rendering with pygame-ce, headless (discrete_pp.md §12)."""
+"""Discrete PP rendering with pygame-ce, headless (docs/reference/discrete_pp.md §12)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Hand-built Discrete PP scenes, one rule each (discrete_pp.md §4-§9, §13 traps, §14 tests 2-10 and 13).
+"""Hand-built Discrete PP scenes, one rule each (docs/reference/discrete_pp.md §4-§9, §13 traps, §14 tests 2-10 and 13).
 
 Expected values are worked out by hand from the spec and written down here; coordinates are
 (row, col) with row 0 at the top. Actions: 0 right, 1 down, 2 left, 3 up, 4 stay, 5 catch.
