@@ -12,6 +12,7 @@ from __future__ import annotations
 import pathlib
 import sys
 import time
+import warnings
 from collections import deque
 from typing import Any, ClassVar, TypeVar
 
@@ -479,7 +480,22 @@ class MultiAgentAlgorithm(BaseAlgorithm):
     def save(self, path: str | pathlib.Path | Any, exclude: list[str] | None = None, include: list[str] | None = None) -> None:
         """SB3's zip with a ``data`` part that is plain JSON (spaces and the policy described, not
         pickled), written atomically (temporary file in the same folder, then renamed)."""
+        from baselines.common.model_files import describe_schedule
+
         self._saved_description = model_description(self)
+        schedule = self.learning_rate
+        described = describe_schedule(schedule)
+        if described is None:  # a Python callable: saved as the rate it gives now, with a warning
+            now = float(self.lr_schedule(self._current_progress_remaining))
+            warnings.warn(
+                f"{type(self).__name__}.save: the learning-rate schedule {schedule!r} is a Python callable, which a model file "
+                f"cannot hold without pickling it; saved as its current value {now:g}, the constant rate a loaded model "
+                "trains on (SB3's ConstantSchedule and LinearSchedule are saved as they are)",
+                stacklevel=2,
+            )
+            described = {"type": "constant", "value": now}
+        self._saved_description["learning_rate"] = described
+        self.learning_rate = described["value"] if described["type"] == "constant" else described["start"]  # no pickle in data
         try:
             if not isinstance(path, (str, pathlib.Path)):
                 super().save(path, exclude=exclude, include=include)
@@ -493,6 +509,7 @@ class MultiAgentAlgorithm(BaseAlgorithm):
                 super().save(tmp, exclude=exclude, include=include)
         finally:
             del self._saved_description
+            self.learning_rate = schedule
 
     @classmethod
     def load(  # type: ignore[override]
@@ -530,6 +547,10 @@ class MultiAgentAlgorithm(BaseAlgorithm):
             if policy not in cls.policy_aliases:
                 raise ValueError(f"{path}: unknown policy {policy!r} for {cls.__name__}; known: {', '.join(cls.policy_aliases)}")
             data.update(rebuild_spaces(description["spaces"]))
+            if "learning_rate" in description:
+                from baselines.common.model_files import build_schedule
+
+                data["learning_rate"] = build_schedule(description["learning_rate"])
         elif policy is None:
             raise ValueError(f"{path}: the model file describes no policy")
         model = cls(policy=policy, env=None, device=device, _init_setup_model=False)

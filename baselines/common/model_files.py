@@ -36,6 +36,39 @@ def describe_space(space: spaces.Space) -> dict[str, Any]:
     raise ValueError(f"cannot describe a {type(space).__name__} space in a model file (Box, Discrete and MultiDiscrete can be)")
 
 
+def describe_schedule(schedule: Any) -> dict[str, Any] | None:
+    """A learning rate (a number, or SB3's ``ConstantSchedule`` / ``LinearSchedule`` / ``FloatSchedule``) as plain data.
+
+    None for any other callable: a Python function cannot be written down without pickling it.
+    """
+    from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
+
+    if isinstance(schedule, (int, float)) and not isinstance(schedule, bool):
+        return {"type": "constant", "value": float(schedule)}
+    if isinstance(schedule, FloatSchedule):
+        return describe_schedule(schedule.value_schedule)
+    if isinstance(schedule, ConstantSchedule):
+        return {"type": "constant", "value": float(schedule.val)}
+    if isinstance(schedule, LinearSchedule):
+        return {"type": "linear", "start": float(schedule.start), "end": float(schedule.end), "end_fraction": float(schedule.end_fraction)}
+    return None
+
+
+def build_schedule(description: Any) -> float | Any:
+    """The learning rate of a :func:`describe_schedule` description; a ``ValueError`` for anything else."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    kind = description.get("type") if isinstance(description, dict) else None
+    try:
+        if kind == "constant":
+            return float(description["value"])
+        if kind == "linear":
+            return LinearSchedule(float(description["start"]), float(description["end"]), float(description["end_fraction"]))
+    except (KeyError, TypeError) as error:
+        raise ValueError(f"malformed learning-rate description {description!r}: {error}") from error
+    raise ValueError(f"unknown learning-rate description {description!r} in a model file (constant and linear are known)")
+
+
 def build_space(description: Any) -> spaces.Space:
     """The space of a :func:`describe_space` description; a ``ValueError`` for anything else."""
     if not isinstance(description, dict):

@@ -223,3 +223,21 @@ def test_every_policy_round_trips_through_its_file(tmp_path, name):
     obs = np.random.default_rng(0).random((1, model.n_agents, model.obs_dim)).astype(np.float32)
     np.testing.assert_array_equal(model.policy.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0])
     assert all(torch.equal(a, b) for a, b in zip(model.policy.state_dict().values(), policy.state_dict().values()))
+
+
+def test_learning_rate_schedules_are_saved_without_pickles(tmp_path):
+    from stable_baselines3.common.utils import LinearSchedule
+
+    model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64, learning_rate=LinearSchedule(1e-3, 1e-4, 0.5))
+    model.save(tmp_path / "linear.zip")
+    data = json.loads(zipfile.ZipFile(tmp_path / "linear.zip").read("data"))
+    assert data["_saved_description"]["learning_rate"] == {"type": "linear", "start": 1e-3, "end": 1e-4, "end_fraction": 0.5}
+    assert not [k for k, v in data.items() if isinstance(v, dict) and ":serialized:" in v]
+    loaded = QMIX.load(tmp_path / "linear.zip", env=GAME)  # no trusted=True needed
+    assert loaded.lr_schedule(1.0) == pytest.approx(1e-3) and loaded.lr_schedule(0.0) == pytest.approx(1e-4)
+    assert isinstance(model.learning_rate, LinearSchedule)  # the saved model keeps its own schedule
+    # a Python function cannot be written down: saved as its current value, with a warning
+    lambda_model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64, learning_rate=lambda p: 2e-3 * p)
+    with pytest.warns(UserWarning, match="is a Python callable.*saved as its current value 0.002"):
+        lambda_model.save(tmp_path / "lambda.zip")
+    assert QMIX.load(tmp_path / "lambda.zip").lr_schedule(0.3) == pytest.approx(2e-3)
