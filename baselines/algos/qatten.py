@@ -16,7 +16,6 @@ from typing import Any
 
 import torch
 
-from baselines.common.returns import td_lambda_targets
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 KEY_INPUTS = ("obs", "state_slice")
@@ -110,24 +109,3 @@ class Qatten(ValueDecompositionAlgorithm):
     ) -> dict[str, torch.Tensor]:
         """``agent_features [..., N, d_e]``, the attention keys' inputs."""
         return {"agent_features": self.key_features(obs, states)}
-
-    def train(self) -> None:
-        """One gradient step on a batch of whole episodes (QMIX's loss with the attention mixer)."""
-        policy = self.policy
-        batch = self.replay_buffer.sample(self.batch_size)  # B episodes, T + 1 indices
-        mask = batch.mask  # [B, T]
-        features = self.key_features(batch.obs, batch.state)  # [B, T+1, N, d_e]  e_i
-
-        qs = policy.unroll(batch.obs, batch.actions)  # [B, T+1, N, A]
-        chosen = qs[:, :-1].gather(3, batch.actions[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]  Q_i(τ_t, u_t)
-        q_tot = policy.mix(chosen, batch.state[:, :-1], agent_features=features[:, :-1])  # [B, T]
-
-        target_agent_qs = self.double_q_targets(batch, qs)  # [B, T+1, N]  Q̄_i(τ_t, ū_t)
-        target_tot = policy.mix(target_agent_qs, batch.state, target=True, agent_features=features).detach()  # [B, T+1]
-        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_tot, self.gamma, self.td_lambda)  # [B, T]
-
-        td_error = (q_tot - targets) * mask
-        loss = 0.5 * (td_error**2).sum() / mask.sum()  # ½ Σ m (Q_tot - G)² / Σ m
-
-        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
-        self.log_train(loss, td_error, mask, q_tot.detach(), targets, grad_norm)

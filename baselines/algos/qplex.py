@@ -17,7 +17,6 @@ import torch
 import torch.nn.functional as F
 
 from baselines.common.exploration import masked_argmax
-from baselines.common.returns import td_lambda_targets
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 
@@ -87,40 +86,3 @@ class QPLEX(ValueDecompositionAlgorithm):
             "actions_onehot": F.one_hot(actions, self.n_actions).to(agent_qs.dtype),  # on the device of `actions`
             "max_qs": masked_max(agent_qs.detach(), avail),
         }
-
-    def train(self) -> None:
-        """One gradient step on a batch of whole episodes."""
-        policy = self.policy
-        batch = self.replay_buffer.sample(self.batch_size)  # B episodes, T + 1 indices
-        mask = batch.mask  # [B, T]
-        A = self.n_actions
-
-        # online Q_tot at the taken actions u_t; V'_i from the (detached) online max over available actions
-        qs = policy.unroll(batch.obs, batch.actions)  # [B, T+1, N, A]
-        chosen = qs[:, :-1].gather(3, batch.actions[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]  Q_i(τ_t, u_t)
-        q_tot = policy.mix(
-            chosen,
-            batch.state[:, :-1],
-            actions_onehot=F.one_hot(batch.actions[:, :-1], A).to(qs.dtype),  # [B, T, N, A]
-            max_qs=masked_max(qs[:, :-1].detach(), batch.avail[:, :-1]),  # [B, T, N]  max_a Q_i
-        )  # [B, T]
-
-        # target Q̄_t at the online greedy ū_t with the target agent and mixer; V̄'_i from the target max
-        with torch.no_grad():
-            target_qs = policy.unroll(batch.obs, batch.actions, target=True)  # [B, T+1, N, A]
-            greedy = masked_argmax(qs.detach() if self.double_q else target_qs, batch.avail)  # [B, T+1, N]  ū_t
-            target_chosen = target_qs.gather(3, greedy.unsqueeze(-1)).squeeze(-1)  # [B, T+1, N]  Q̄_i(ū_t)
-            target_tot = policy.mix(
-                target_chosen,
-                batch.state,
-                target=True,
-                actions_onehot=F.one_hot(greedy, A).to(qs.dtype),  # [B, T+1, N, A]
-                max_qs=masked_max(target_qs, batch.avail),  # [B, T+1, N]
-            )  # [B, T+1]
-        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_tot, self.gamma, self.td_lambda)  # [B, T]
-
-        td_error = (q_tot - targets) * mask
-        loss = 0.5 * (td_error**2).sum() / mask.sum()  # ½ Σ m (Q_tot - G)² / Σ m
-
-        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
-        self.log_train(loss, td_error, mask, q_tot.detach(), targets, grad_norm)

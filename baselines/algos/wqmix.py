@@ -26,9 +26,7 @@ from typing import Any, ClassVar
 
 import torch
 
-from baselines.common.exploration import masked_argmax
-from baselines.common.returns import td_lambda_targets
-from baselines.common.value_based import ValueDecompositionAlgorithm
+from baselines.common.value_based import TDBatch, ValueDecompositionAlgorithm
 from baselines.policies import MlpWeightedQMIXPolicy, WeightedQMIXPolicy
 
 WEIGHTINGS = ("optimistic", "central")
@@ -153,41 +151,34 @@ class WQMIX(ValueDecompositionAlgorithm):
                 raise ValueError(f"{name}: weighting={chosen!r} contradicts {source} ({value!r}); OW-QMIX is optimistic, CW-QMIX central")
         return chosen
 
-    def train(self) -> None:
-        """One gradient step of both losses over all four networks."""
-        policy = self.policy
-        batch = self.replay_buffer.sample(self.batch_size)  # B episodes, T + 1 indices
-        mask = batch.mask  # [B, T]
+    #: the target comes from the central networks
+    uses_target_agent = False
+
+    def target_q_tot(self, td: TDBatch) -> torch.Tensor:
+        """``Q̄ [B, T+1]`` = the target central networks at QMIX's greedy actions, ``Q̂*_target(s_t, Q̂_i^target(τ_t, ū_t))``."""
+        batch, policy = td.batch, self.policy
+        target_central_qs = policy.central_unroll(batch.obs, batch.actions, target=True)  # [B, T+1, N, A]
+        at_greedy = target_central_qs.gather(3, td.greedy.unsqueeze(-1)).squeeze(-1)  # [B, T+1, N]
+        return policy.central_mix(at_greedy, batch.state, target=True)  # [B, T+1]
+
+    def td_loss(
+        self, td: TDBatch, q_tot: torch.Tensor, targets: torch.Tensor, target_tot: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``qmix_loss · Σ m w (Q_tot − y)² / Σ m + central_loss · ½ Σ m (Q̂* − y)² / Σ m``."""
+        batch, policy, mask = td.batch, self.policy, td.batch.mask
         taken = batch.actions  # [B, T+1, N]
-
-        # QMIX part: online utilities, Q_tot at the taken actions, greedy actions ū
-        qs = policy.unroll(batch.obs, taken)  # [B, T+1, N, A]
-        chosen = qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]
-        q_tot = policy.mix(chosen, batch.state[:, :-1])  # [B, T]
-        greedy = masked_argmax(qs.detach(), batch.avail)  # [B, T+1, N]  ū_t
-
-        # central part: Q̂*(s_t, u_t) online, and the target Q̂*_target(s_t, ū_t)
         central_qs = policy.central_unroll(batch.obs, taken)  # [B, T+1, N, A]
         central_chosen = central_qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1)  # [B, T, N]
-        central_q = policy.central_mix(central_chosen, batch.state[:, :-1])  # [B, T]
-        with torch.no_grad():
-            target_central_qs = policy.central_unroll(batch.obs, taken, target=True)  # [B, T+1, N, A]
-            target_central_at_greedy = target_central_qs.gather(3, greedy.unsqueeze(-1)).squeeze(-1)  # [B, T+1, N]
-            target_tot = policy.central_mix(target_central_at_greedy, batch.state, target=True)  # [B, T+1]  Q̄_t
-        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_tot, self.gamma, self.td_lambda)  # [B, T]  y_t
-
-        weights = wqmix_weights(self.weighting, self.w, q_tot, targets, taken[:, :-1], greedy[:, :-1], target_tot[:, :-1])  # [B, T]
+        central_q = policy.central_mix(central_chosen, batch.state[:, :-1])  # [B, T]  Q̂*(s_t, u_t)
+        weights = wqmix_weights(self.weighting, self.w, q_tot, targets, taken[:, :-1], td.greedy[:, :-1], target_tot[:, :-1])  # [B, T]
         td_error = (q_tot - targets) * mask
         qmix_loss = (weights * td_error**2).sum() / mask.sum()  # Σ m w (Q_tot - y)² / Σ m
         central_error = (central_q - targets) * mask
         central_loss = 0.5 * (central_error**2).sum() / mask.sum()  # ½ Σ m (Q̂* - y)² / Σ m
-        loss = self.qmix_loss * qmix_loss + self.central_loss * central_loss
-
-        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
-        self.log_train(loss, td_error, mask, q_tot.detach(), targets, grad_norm)
         self.logger.record("train/qmix_loss", float(qmix_loss.detach()))
         self.logger.record("train/central_loss", float(central_loss.detach()))
         self.logger.record("train/weight_mean", float((weights * mask).sum() / mask.sum()))
+        return self.qmix_loss * qmix_loss + self.central_loss * central_loss, td_error
 
     def central_q_values(self, central_qs: torch.Tensor, actions: torch.Tensor, states: torch.Tensor) -> torch.Tensor:
         """Online ``Q̂* [...]`` of joint ``actions [..., N]`` from central utilities ``[..., N, A]`` (diagnostics)."""

@@ -5,12 +5,17 @@ the :class:`~baselines.policies.ValueMixingPolicy`, the episode replay buffer, t
 and the collector, and runs the cadence of docs/reference/algorithms.md §6: one training call per iteration
 of ``n_envs`` episodes once the buffer holds ``batch_size`` episodes, and a hard target copy
 whenever ``target_update_interval`` episodes have passed since the last one (checked after each
-training call). Subclasses set ``mixer`` and write ``train()``; :meth:`double_q_targets` gives
-the masked double-Q target values of docs/reference/algorithms.md §2.4.
+training call). It also holds the one TD(λ) training step of the mixing algorithms
+(:meth:`train`: QMIX, VDN, Qatten, QPLEX, OW / CW-QMIX): one batch of whole episodes, the agents
+unrolled over each episode's valid indices, the mixers run on the valid transitions only, double-Q
+greedy actions, TD(λ) targets. A subclass sets ``mixer`` and adds only what makes it that algorithm:
+its mixer's extra inputs (:meth:`mixer_context`), its target (:meth:`target_q_tot`) or its loss
+(:meth:`td_loss`).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import torch
@@ -18,6 +23,7 @@ import torch
 from baselines.common.base import MultiAgentAlgorithm
 from baselines.common.buffers import BUFFER_DTYPES, EpisodeBatch, MultiAgentEpisodeBuffer
 from baselines.common.exploration import EpsilonSchedule, masked_argmax
+from baselines.common.returns import td_lambda_targets
 from baselines.common.rollout import EpisodeCollector
 from baselines.policies import MlpValueMixingPolicy, ValueMixingPolicy
 from depp_envs.core.batched import BatchedMultiAgentEnv
@@ -69,6 +75,32 @@ def resolve_aliases(cls_name: str, kwargs: dict[str, Any], allowed: set[str], cl
             raise TypeError(f"{cls_name}: {key!r} given twice (as {name!r} and an alias)")
         out[name] = value
     return out
+
+
+@dataclass
+class TDBatch:
+    """One training call's episodes and what every mixing loss reads of them (B episodes, T transitions).
+
+    ``valid`` lists the valid transitions ``t < L_b`` as flat indices ``b·T + t`` and ``rows`` the
+    same transitions among the ``B·(T+1)`` flat indices, ``b·(T+1) + t`` (``rows + 1``: their next
+    indices).
+    """
+
+    batch: EpisodeBatch
+    qs: torch.Tensor  #: [B, T+1, N, A] online utilities
+    target_qs: torch.Tensor | None  #: [B, T+1, N, A] target utilities (no gradient); None where unused
+    greedy: torch.Tensor  #: [B, T+1, N] ū_t, the greedy available actions
+    valid: torch.Tensor  #: [R]
+    rows: torch.Tensor  #: [R]
+
+    def at(self, x: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+        """The ``rows`` of a ``[B, T+1, ...]`` tensor, flattened to ``[R, ...]``."""
+        return x.reshape(-1, *x.shape[2:]).index_select(0, rows)
+
+    def scatter(self, values: torch.Tensor) -> torch.Tensor:
+        """``[B, T]`` with ``values [R]`` at the valid transitions and 0 on the padding."""
+        mask = self.batch.mask
+        return mask.new_zeros(mask.numel()).index_copy(0, self.valid, values).view(mask.shape)
 
 
 class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
@@ -218,8 +250,65 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
         self._record_episodes(infos)
         return keep_going
 
+    # ------------------------------------------------------------------------------ the training step
+    #: whether the loss reads the target agent's utilities (WQMIX's target comes from its central networks)
+    uses_target_agent: ClassVar[bool] = True
+
+    def train(self) -> None:
+        """One gradient step of ``½ Σ m (Q_tot(s_t, u_t) − y_t)² / Σ m`` on a batch of whole episodes.
+
+        ``y`` is the TD(λ) target over ``Q̄_{t+1}`` (:meth:`target_q_tot`); both mixers run on the
+        valid transitions only (the loss is the one over the padded batch, where padding is masked).
+        """
+        policy = self.policy
+        td = self.td_batch()
+        batch, mask = td.batch, td.batch.mask
+        q_tot = td.scatter(self.joint_q_values_at(td, td.rows, td.qs, batch.actions))  # [B, T]  Q_tot(s_t, u_t)
+        with torch.no_grad():
+            target_tot = self.target_q_tot(td)  # [B, T+1]  Q̄_t
+        targets = td_lambda_targets(batch.reward, batch.terminated, mask, target_tot, self.gamma, self.td_lambda)  # [B, T]  y_t
+        loss, td_error = self.td_loss(td, q_tot, targets, target_tot)
+        grad_norm = self._gradient_step(loss, policy.optimizer, policy.trainable_parameters())
+        self.log_train(loss, td_error, mask, q_tot.detach(), targets, grad_norm)
+
+    def td_batch(self) -> TDBatch:
+        """Sample ``batch_size`` episodes and unroll the agents over them."""
+        batch = self.replay_buffer.sample(self.batch_size)  # B episodes, T + 1 indices
+        mask = batch.mask  # [B, T]  m_t = 1[t < L_b]
+        T = mask.shape[1]
+        qs, target_qs = self.agent_q_values(batch, target=self.uses_target_agent)
+        with torch.no_grad():
+            chooser = qs.detach() if self.double_q or target_qs is None else target_qs
+            greedy = masked_argmax(chooser, batch.avail)  # [B, T+1, N]  ū_t
+        valid = mask.reshape(-1).nonzero().squeeze(-1)  # b·T + t
+        rows = valid + torch.div(valid, T, rounding_mode="floor")  # b·(T+1) + t
+        return TDBatch(batch, qs, target_qs, greedy, valid, rows)
+
+    def joint_q_values_at(
+        self, td: TDBatch, rows: torch.Tensor, agent_qs: torch.Tensor, actions: torch.Tensor, target: bool = False
+    ) -> torch.Tensor:
+        """``Q_tot [R]`` at the flat ``rows`` of the joint ``actions [B, T+1, N]`` given utilities ``[B, T+1, N, A]``."""
+        batch = td.batch
+        return self.joint_q_values(
+            td.at(agent_qs, rows), td.at(actions, rows), td.at(batch.state, rows), td.at(batch.obs, rows), td.at(batch.avail, rows),
+            target=target,
+        )  # fmt: skip
+
+    def target_q_tot(self, td: TDBatch) -> torch.Tensor:
+        """``Q̄ [B, T+1]``: the target mixer at ``(s_{t+1}, Q̄_i(τ_{t+1}, ū_{t+1}))`` in column t + 1 (column 0 is never read)."""
+        next_values = td.scatter(self.joint_q_values_at(td, td.rows + 1, td.target_qs, td.greedy, target=True))  # [B, T]  Q̄_{t+1}
+        return torch.cat([next_values.new_zeros(next_values.shape[0], 1), next_values], dim=1)
+
+    def td_loss(
+        self, td: TDBatch, q_tot: torch.Tensor, targets: torch.Tensor, target_tot: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(loss, masked TD error [B, T])``: ``½ Σ m (Q_tot − y)² / Σ m``."""
+        mask = td.batch.mask
+        td_error = (q_tot - targets) * mask
+        return 0.5 * (td_error**2).sum() / mask.sum(), td_error
+
     # ------------------------------------------------------------------------------ shared pieces of train()
-    def agent_q_values(self, batch: EpisodeBatch) -> tuple[torch.Tensor, torch.Tensor]:
+    def agent_q_values(self, batch: EpisodeBatch, target: bool = True) -> tuple[torch.Tensor, torch.Tensor | None]:
         """Online utilities (with gradients) and target utilities (without), both ``[B, T+1, N, A]``.
 
         The agent inputs are built once for both networks, the target network runs under
@@ -236,6 +325,8 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
             return q.view(B, N, T1, -1).permute(0, 2, 1, 3)
 
         qs = per_agent(policy.agent.unroll(x, lengths))
+        if not target:
+            return qs, None
         with torch.no_grad():
             target_qs = per_agent(policy.target_agent.unroll(x, lengths))
         return qs, target_qs
