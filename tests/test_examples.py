@@ -268,7 +268,7 @@ def test_readme_keeps_the_ci_commands():
         r'pip install -c constraints-cpu\.txt -e "\.\[([a-z,]+)\]" && depp reproduce matrix-games', commands["quickstart-command"]
     )
     assert quick, commands["quickstart-command"]
-    assert {"dev", "render", "supersuit", "plot", "ray", "fast"} <= set(quick.group(1).split(","))
+    assert {"dev", "render", "supersuit", "plot", "ray"} <= set(quick.group(1).split(","))  # numba is a core dependency
     assert commands["test-command"] == "pytest"
     ci = (ROOT / ".ci" / "run").read_text()
     assert "readme_command quickstart-command" in ci and "readme_command test-command" in ci
@@ -350,3 +350,20 @@ def test_the_examples_extra_lists_exactly_what_the_examples_import():
     assert imported - SEPARATE_INSTALLS == set(EXAMPLE_DISTRIBUTIONS), "an example imports a module the extra does not cover"
     expected = {EXAMPLE_DISTRIBUTIONS[m] for m in imported - SEPARATE_INSTALLS} | RECORDING_DISTRIBUTIONS
     assert _requirement_names(config["options.extras_require"]["examples"]) == expected
+
+
+def test_the_readme_architecture_map_names_real_folders():
+    block = re.search(r"## Architecture\n\n```\n(.*?)```", README.read_text(), flags=re.S)
+    assert block, "README.md has no Architecture block"
+    parents: list[str] = []
+    named = 0
+    for line in block.group(1).splitlines():
+        token = line.split()[0] if line.strip() and not line.startswith(" " * 20) else ""
+        if not token.endswith("/") or "," in token:
+            continue
+        depth = (len(line) - len(line.lstrip())) // 2
+        parents = parents[:depth] + [token]
+        path = ROOT.joinpath(*parents)
+        assert path.is_dir(), f"README's architecture map names {'/'.join(parents)}, which is not a folder"
+        named += 1
+    assert named >= 10

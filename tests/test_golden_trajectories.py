@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import depp_envs
-from depp_envs.battle.maps import map_names
+from depp_envs.battle.data.maps import map_names
 
 GOLDEN = Path(__file__).resolve().parent / "data" / "golden_hashes.json"
 STEPS = 1000

@@ -104,7 +104,7 @@ def load_reference(path: str | Path = REFERENCE_FILE) -> Reference:
 # ---------------------------------------------------------------------------------------- selection
 def battle_maps() -> tuple[str, ...]:
     """The 23 SMAC maps of the battle simulator."""
-    from depp_envs.battle.maps import MAPS
+    from depp_envs.battle.data.maps import MAPS
 
     return tuple(MAPS)
 
@@ -299,7 +299,9 @@ def rules_fingerprint() -> str:
     from depp_envs import battle
 
     digest = hashlib.sha1()
-    for path in sorted(Path(battle.__file__).parent.glob("*.py")):
+    folder = Path(battle.__file__).parent
+    for path in sorted(folder.rglob("*.py")):
+        digest.update(path.relative_to(folder).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:12]
 

@@ -7,8 +7,9 @@
 Rules: docs/reference/battle.md; user guide: docs/battle.md.
 """
 
-from depp_envs.battle.env import BattleEnv, StarCraft2Env, agent_names
-from depp_envs.battle.maps import MAPS, MapSpec, Scenario, get_map, map_names
-from depp_envs.battle.sim import BattleSim
+from depp_envs.battle.data.maps import MAPS, MapSpec, Scenario, get_map, map_names
+from depp_envs.battle.engine.sim import BattleSim
+from depp_envs.battle.env import BattleEnv, agent_names
+from depp_envs.battle.smac import StarCraft2Env
 
 __all__ = ["MAPS", "BattleEnv", "BattleSim", "MapSpec", "Scenario", "StarCraft2Env", "agent_names", "get_map", "map_names"]

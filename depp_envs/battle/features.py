@@ -11,12 +11,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from depp_envs.battle import compiled
-from depp_envs.battle.maps import BattleLayout
-from depp_envs.battle.units import EFFECT_HEAL, UNIT_TABLE
+from depp_envs.battle.data.maps import BattleLayout
+from depp_envs.battle.data.units import EFFECT_HEAL, UNIT_TABLE
+from depp_envs.battle.engine import compiled
 
 if TYPE_CHECKING:
-    from depp_envs.battle.sim import BattleSim
+    from depp_envs.battle.engine.sim import BattleSim
 
 SHOOT_RANGE = 6.0  # SMAC's attack-availability range, the same for every unit (§7.3)
 SIGHT_RANGE = 9.0  # SMAC's observation range (§7.4)
@@ -81,7 +81,7 @@ def _split(a: np.ndarray, start: int, rows: int, width: int) -> np.ndarray:
 
 
 class FeatureBuilder:
-    """Writes SMAC's masks, observations and states of a :class:`~depp_envs.battle.sim.BattleSim`."""
+    """Writes SMAC's masks, observations and states of a :class:`~depp_envs.battle.engine.sim.BattleSim`."""
 
     def __init__(self, layout: BattleLayout, flags: FeatureFlags, episode_limit: int) -> None:
         self.layout = layout

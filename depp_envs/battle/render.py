@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from depp_envs.battle.terrain import MAP_SIZE
+from depp_envs.battle.world.terrain import MAP_SIZE
 
 if TYPE_CHECKING:
     from depp_envs.battle.env import BattleEnv

@@ -26,7 +26,7 @@ from battle_policies import random_available
 from test_battle_sizes import SPEC_TABLE
 
 from depp_envs.battle import BattleEnv
-from depp_envs.battle.units import AIR, CLIFF_WALKER, EFFECT_HEAL, UNIT_TABLE
+from depp_envs.battle.data.units import AIR, CLIFF_WALKER, EFFECT_HEAL, UNIT_TABLE
 
 ALL_MAPS = sorted(SPEC_TABLE)
 

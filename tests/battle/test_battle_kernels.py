@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from battle_policies import focus_fire, random_available
 
-from depp_envs.battle import BattleEnv, compiled
+from depp_envs.battle import BattleEnv
+from depp_envs.battle.engine import compiled
 
 SIM_FIELDS = ("x", "y", "hp", "shield", "energy", "cooldown", "last_hit", "alive", "order_kind", "order_target", "goal_x", "goal_y")
 SIM_FIELDS += ("attack_count", "fired_target", "tick_count", "pending_burst")
@@ -178,7 +179,7 @@ def test_deaths_and_regeneration_kernel_equals_the_numpy_phases(map_name: str) -
     assert ref.alive.any() and (ref.alive & (ref.hp <= 0.0)).any()
     ref._deaths()
     ref._regenerate()
-    from depp_envs.battle.units import SHIELD_REGEN_DELAY_TICKS, SHIELD_REGEN_PER_TICK, ZERG_REGEN_PER_TICK
+    from depp_envs.battle.data.units import SHIELD_REGEN_DELAY_TICKS, SHIELD_REGEN_PER_TICK, ZERG_REGEN_PER_TICK
 
     compiled._deaths_regen_kernel(
         *(ours.alive, ours.hp, ours.shield, ours.order_kind, ours.order_target, ours.energy, ours.last_hit, ours.tick_count),

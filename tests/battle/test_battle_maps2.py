@@ -8,7 +8,7 @@ from battle_policies import random_available, run_episodes
 
 import depp_envs
 from depp_envs.battle import BattleEnv, Scenario
-from depp_envs.battle.maps import compile_map, get_map
+from depp_envs.battle.data.maps import compile_map, get_map
 
 PART2_MAPS = ["1c3s5z", "2s_vs_1sc", "2m_vs_1z", "corridor", "6h_vs_8z", "2c_vs_64zg", "so_many_baneling", "bane_vs_bane", "MMM", "MMM2"]
 

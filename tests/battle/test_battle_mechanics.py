@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from depp_envs.battle import BattleEnv, Scenario
-from depp_envs.battle.sim import ATTACK, ATTACK_MOVE, IDLE, MOVE
+from depp_envs.battle.engine.sim import ATTACK, ATTACK_MOVE, IDLE, MOVE
 
 
 def scene(units, orders=None, *, enemy_ai=False, attack_point=None, terrain="open", num_envs=1, **kwargs):

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from depp_envs.battle import BattleEnv, StarCraft2Env, get_map
-from depp_envs.battle.maps import compile_map
-from depp_envs.battle.units import UNIT_TABLE
+from depp_envs.battle.data.maps import compile_map
+from depp_envs.battle.data.units import UNIT_TABLE
 
 # docs/reference/battle.md §2.1: map -> (n_agents, n_enemies, limit, n_actions, obs, state, max_reward)
 SPEC_TABLE = {

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from depp_envs.battle import BattleEnv, Scenario
-from depp_envs.battle.layouts import GRIDS
-from depp_envs.battle.maps import compile_map, get_map
-from depp_envs.battle.pathing import PathTables
-from depp_envs.battle.terrain import Terrain
+from depp_envs.battle.data.layouts import GRIDS
+from depp_envs.battle.data.maps import compile_map, get_map
+from depp_envs.battle.world.pathing import PathTables
+from depp_envs.battle.world.terrain import Terrain
 
 MARINE_STEP = 2.25 / 16  # distance per tick
 

@@ -12,8 +12,8 @@ import pytest
 
 import depp_envs
 import matrix_games  # noqa: F401  (registers the matrix-game ids)
-from depp_envs.battle.env import StarCraft2Env
-from depp_envs.battle.maps import MAX_UNITS_PER_SIDE
+from depp_envs.battle.data.maps import MAX_UNITS_PER_SIDE
+from depp_envs.battle.smac import StarCraft2Env
 
 BATTLE = "depp/Battle-3m-v0"
 CUSTOM = "depp/Battle-custom-v0"

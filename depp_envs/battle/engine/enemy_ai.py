@@ -23,12 +23,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from depp_envs.battle import compiled
+from depp_envs.battle.engine import compiled
 
 if TYPE_CHECKING:
-    from depp_envs.battle.sim import BattleSim
+    from depp_envs.battle.engine.sim import BattleSim
 
-ATTACK = 2  # same value as depp_envs.battle.sim.ATTACK (imported lazily there)
+ATTACK = 2  # same value as depp_envs.battle.engine.sim.ATTACK (imported lazily there)
 
 
 def update_enemy_orders(sim: BattleSim) -> None:
@@ -124,7 +124,7 @@ def update_enemy_orders(sim: BattleSim) -> None:
         _enemy_healers(sim)
 
 
-HEAL, MOVE, IDLE = 3, 1, 0  # same values as in depp_envs.battle.sim
+HEAL, MOVE, IDLE = 3, 1, 0  # same values as in depp_envs.battle.engine.sim
 HEAL_ACQUIRE = 5.0  # E10: heal targets within 5 + radii
 HEALER_STAND = 1.0  # E10: a healer without a target stands within 1.0 of its side's centroid
 

@@ -6,7 +6,7 @@ their lattice spawn points (§2.4), the enemy orders and the unit-type bits (§7
 the features only ever read a ``BattleLayout``.
 
 The 13 open-field maps come first; the SMAC maps with walls are more table rows (their grids are
-in :mod:`depp_envs.battle.layouts`) with the enemy-order kinds they need.
+in :mod:`depp_envs.battle.data.layouts`) with the enemy-order kinds they need.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from depp_envs.battle.terrain import MAP_SIZE, Terrain
-from depp_envs.battle.units import AIR, STRUCTURE, UNIT_TABLE
+from depp_envs.battle.data.units import AIR, STRUCTURE, UNIT_TABLE
+from depp_envs.battle.world.terrain import MAP_SIZE, Terrain
 from depp_envs.core.checks import is_integer, is_real
 
 # ---------------------------------------------------------------------------------------- map types

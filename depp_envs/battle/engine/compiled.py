@@ -6,7 +6,7 @@ of a step), as one compiled loop over the battles each:
 
 - :func:`enemy_orders` is phase P1 for the standard enemy AI (docs/reference/battle.md §5 E4-E6): keep or drop
   each enemy's target, else acquire the nearest valid ally (ties: lowest slot), write the orders;
-  the counterpart of :func:`depp_envs.battle.enemy_ai.update_enemy_orders` (healers and the
+  the counterpart of :func:`depp_envs.battle.engine.enemy_ai.update_enemy_orders` (healers and the
   ``attack_colossi`` order stay in numpy);
 - :func:`move_rect` is phases P2-P3 (§4.4) when every mobile unit is a ground unit and the
   walkable cells form a rectangle (the open-field maps); walls, cliffs and air units stay numpy;
@@ -32,7 +32,7 @@ import numpy as np
 
 from depp_envs.core import threads
 
-# order kinds, as in depp_envs.battle.sim
+# order kinds, as in depp_envs.battle.engine.sim
 _IDLE, _MOVE, _ATTACK, _HEAL, _ATTACK_MOVE = 0, 1, 2, 3, 4
 _MAP_EDGE = 32.0 - 1e-6  # terrain.MAP_SIZE - terrain._EPS_EDGE
 

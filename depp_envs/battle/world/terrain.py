@@ -7,17 +7,17 @@ the map read as blocked (for masks and movement) or as 1 (for the pathing/height
 
 Layouts whose traversable set is a rectangle (band, open) skip the path tables: there every
 waypoint is the goal itself (§4.3). Grids with walls (the named layouts of
-:mod:`depp_envs.battle.layouts` or a custom grid) use the global path planning tables of §4.3
-(:mod:`depp_envs.battle.pathing`), looked up by fancy indexing in :meth:`Terrain.resolve_goals`.
+:mod:`depp_envs.battle.data.layouts` or a custom grid) use the global path planning tables of §4.3
+(:mod:`depp_envs.battle.world.pathing`), looked up by fancy indexing in :meth:`Terrain.resolve_goals`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from depp_envs.battle.layouts import GRIDS
-from depp_envs.battle.pathing import N_CELLS, path_tables
-from depp_envs.battle.units import AIR, CLIFF_WALKER, GROUND, STRUCTURE
+from depp_envs.battle.data.layouts import GRIDS
+from depp_envs.battle.data.units import AIR, CLIFF_WALKER, GROUND, STRUCTURE
+from depp_envs.battle.world.pathing import N_CELLS, path_tables
 
 MAP_SIZE = 32
 _EPS_EDGE = 1e-6
@@ -91,7 +91,7 @@ class Terrain:
         self._tables: dict = {}
 
     def tables(self, mobility: int):
-        """The §4.3 path tables (:class:`~depp_envs.battle.pathing.PathTables`) of a mobility class."""
+        """The §4.3 path tables (:class:`~depp_envs.battle.world.pathing.PathTables`) of a mobility class."""
         m = GROUND if mobility == STRUCTURE else int(mobility)
         if m not in self._tables:
             self._tables[m] = path_tables(self._trav[m])

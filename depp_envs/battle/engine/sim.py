@@ -4,7 +4,7 @@ State is a struct of arrays of shape ``(B, U)`` (allies first, then enemies; slo
 units stay in place with ``alive`` False). One tick (1/16 game second) runs the phases of §6 for all
 battles and units at once:
 
-- P1 enemy AI (:mod:`depp_envs.battle.enemy_ai`),
+- P1 enemy AI (:mod:`depp_envs.battle.engine.enemy_ai`),
 - P2 intent and P3 movement with wall sliding (§4.4),
 - P4 soft push-apart collision (§4.5),
 - P5 weapons: cooldowns and firing from the post-movement positions (§3.5),
@@ -14,22 +14,20 @@ battles and units at once:
 The only Python loops are over the ticks of a step (in the env), over mobility classes and over
 the (at most one) enemy Medivac of a map (§5 E10); every phase is vectorised over battles and
 units. Special weapons (§3.3): Colossus line splash, Baneling explosions and death bursts, Medivac
-healing; walled maps steer along the path tables of :mod:`depp_envs.battle.pathing`. Per-type data are gathered from the unit table
-(:mod:`depp_envs.battle.units`) once per map into per-slot arrays.
+healing; walled maps steer along the path tables of :mod:`depp_envs.battle.world.pathing`. Per-type data are gathered from the unit table
+(:mod:`depp_envs.battle.data.units`) once per map into per-slot arrays.
 
 With ``kernel="auto"`` or ``"numba"`` (the default) the enemy AI, ground movement on rectangular
 maps, the collision pairs and single-target weapons run as the compiled loops of
-:mod:`depp_envs.battle.compiled` instead, with bitwise identical results.
+:mod:`depp_envs.battle.engine.compiled` instead, with bitwise identical results.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from depp_envs.battle import compiled, enemy_ai
-from depp_envs.battle.maps import BattleLayout
-from depp_envs.battle.terrain import MAP_SIZE
-from depp_envs.battle.units import (
+from depp_envs.battle.data.maps import BattleLayout
+from depp_envs.battle.data.units import (
     AIR,
     CLIFF_WALKER,
     EFFECT_HEAL,
@@ -45,8 +43,10 @@ from depp_envs.battle.units import (
     UNIT_TABLE,
     ZERG_REGEN_PER_TICK,
 )
+from depp_envs.battle.engine import compiled, enemy_ai
+from depp_envs.battle.world.terrain import MAP_SIZE
 
-#: engine kernels: "auto" (= "numba", depp_envs.battle.compiled), "numba", "numpy"
+#: engine kernels: "auto" (= "numba", depp_envs.battle.engine.compiled), "numba", "numpy"
 KERNELS = ("auto", "numba", "numpy")
 
 
@@ -80,14 +80,14 @@ def splitmix_uniform(key: np.ndarray, slot: np.ndarray, counter: np.ndarray) -> 
 
 
 class BattleSim:
-    """B battles of one :class:`~depp_envs.battle.maps.BattleLayout`, as numpy arrays.
+    """B battles of one :class:`~depp_envs.battle.data.maps.BattleLayout`, as numpy arrays.
 
     Args:
         layout: the compiled map or scenario.
         num_envs: number of battles B.
         cooldown_jitter: add SC2's random weapon delay U[-1, +2] ticks per shot (§3.5 T4).
         spawn_jitter: half-width of the uniform spawn offset per coordinate (§2.4 S5).
-        kernel: ``"auto"`` (= ``"numba"``, the compiled kernels of :mod:`depp_envs.battle.compiled`)
+        kernel: ``"auto"`` (= ``"numba"``, the compiled kernels of :mod:`depp_envs.battle.engine.compiled`)
             or ``"numpy"``; both give identical trajectories.
             Settable between ticks through the ``kernel`` attribute.
 
@@ -360,7 +360,7 @@ class BattleSim:
     def ticks(self, n: int) -> None:
         """Advance every battle by ``n`` ticks: :meth:`tick` ``n`` times, or one compiled call doing the same.
 
-        The compiled call (:func:`depp_envs.battle.compiled.ticks`) covers what runs through the
+        The compiled call (:func:`depp_envs.battle.engine.compiled.ticks`) covers what runs through the
         compiled phase kernels anyway on small batches: rectangular maps without healers, Banelings,
         Colossi or the ``attack_colossi`` enemy order, below the threading threshold.
         """
