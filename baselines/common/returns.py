@@ -79,17 +79,6 @@ def td_lambda_targets(
     return targets.transpose(0, 1).contiguous()
 
 
-#: the paper's name for the same targets when ``Q̄`` is the greedy (double-Q) value
-peng_q_lambda_targets = td_lambda_targets
-
-
-def one_step_targets(
-    rewards: torch.Tensor, terminated: torch.Tensor, mask: torch.Tensor, target_values: torch.Tensor, gamma: float
-) -> torch.Tensor:
-    """``y_t = m_t (r_t + γ (1 - d_t) Q̄_{t+1})``, the λ = 0 case (IQL)."""
-    return td_lambda_targets(rewards, terminated, mask, target_values, gamma, 0.0)
-
-
 def gae_advantages(
     rewards: torch.Tensor,
     terminated: torch.Tensor,

@@ -254,12 +254,6 @@ def checkpoints(folder: Path, algo: str) -> list[tuple[Path, int]]:
     return sorted(found, key=lambda item: -item[1])
 
 
-def latest_checkpoint(folder: Path, algo: str) -> tuple[Path, int] | None:
-    """The newest ``<algo>_<T>_steps.zip`` in ``folder`` and its ``T``."""
-    found = checkpoints(folder, algo)
-    return found[0] if found else None
-
-
 def _clear_stale(out: Path) -> None:
     for name in ("results.json", "learning_curve.csv", "config.json", "evaluations.npz", "best_model.zip", "model.zip"):
         (out / name).unlink(missing_ok=True)

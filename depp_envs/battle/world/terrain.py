@@ -108,11 +108,6 @@ class Terrain:
             return cx0, cx1, cy0, cy1
         return None
 
-    @property
-    def all_rectangular(self) -> bool:
-        """True when every class's traversable set is a rectangle (no path tables needed)."""
-        return all(r is not None for r in self.rects.values())
-
     # ------------------------------------------------------------------ vectorised lookups
     @staticmethod
     def _padded_index(x: np.ndarray, y: np.ndarray) -> np.ndarray:
