@@ -196,7 +196,7 @@ def main(argv: list[str] | None = None) -> int:
 
     env_ids = list(args.env_ids)
     if args.maps:
-        from depp_envs.battle.data.maps import map_names
+        from depp_envs.battle import map_names
 
         known = map_names()
         names = known if args.maps == ["all"] else args.maps
