@@ -2,8 +2,8 @@
 
     python benchmarks/compare_trees.py OLD_TREE NEW_TREE [--rounds 3] [-- env_throughput arguments]
 
-Each round runs ``benchmarks/env_throughput.py`` of the new tree (the same script for both, so
-only the package differs) once with ``PYTHONPATH=OLD_TREE`` and once with ``PYTHONPATH=NEW_TREE``,
+Each round runs the ``env_throughput.py`` next to this script (the same script for both trees,
+so only the package differs) once with ``PYTHONPATH=OLD_TREE`` and once with ``PYTHONPATH=NEW_TREE``,
 in alternating order, and parses the env-steps/s of every row. On a shared machine the load
 drifts over minutes; alternating puts both trees under the same drift. Prints per row the median
 of each tree over the rounds and the ratio new / old. The first run of each tree compiles its

@@ -122,10 +122,12 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         device: torch.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        if not callable(learning_rate) and (
-            isinstance(learning_rate, bool) or not isinstance(learning_rate, (int, float)) or not learning_rate > 0
-        ):  # NaN fails > 0 too
-            raise ValueError(f"learning_rate must be a positive number or a schedule, got {learning_rate!r}")
+        if not callable(learning_rate):
+            from depp_envs.core.checks import is_real
+
+            if not is_real(learning_rate) or not float(learning_rate) > 0:  # NaN fails > 0 too
+                raise ValueError(f"learning_rate must be a positive number or a schedule, got {learning_rate!r}")
+            learning_rate = float(learning_rate)
         super().__init__(
             policy,
             env=None,

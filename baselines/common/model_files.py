@@ -43,7 +43,9 @@ def describe_schedule(schedule: Any) -> dict[str, Any] | None:
     """
     from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule, LinearSchedule
 
-    if isinstance(schedule, (int, float)) and not isinstance(schedule, bool):
+    from depp_envs.core.checks import is_real
+
+    if is_real(schedule):
         return {"type": "constant", "value": float(schedule)}
     if isinstance(schedule, FloatSchedule):
         return describe_schedule(schedule.value_schedule)

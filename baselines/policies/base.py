@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -159,6 +160,8 @@ class MultiAgentPolicy(BasePolicy):
         try:
             saved = torch.load(path, map_location=device, weights_only=True)
         except pickle.UnpicklingError as error:
+            if not zipfile.is_zipfile(path):  # torch.save writes a zip; anything else is not a policy file
+                raise ValueError(f"{path}: not a policy file (not a torch.save archive)") from None
             if not trusted:
                 raise ValueError(
                     f"{path}: the policy file holds pickled objects (written by SB3's BasePolicy.save or tampered with); "

@@ -17,7 +17,7 @@ from depp_envs.battle.data.maps import BattleLayout, Scenario, compile_map, comp
 from depp_envs.battle.engine.sim import BattleSim
 from depp_envs.battle.features import FeatureBuilder, FeatureFlags
 from depp_envs.core.batched import BatchedMultiAgentEnv, resolve_episode_limit
-from depp_envs.core.checks import check_bool, check_choice, check_int, check_real, check_text
+from depp_envs.core.checks import check_bool, check_choice, check_int, check_real, check_seed, check_text
 
 POSITIVE_REWARD_MODES = ("abs", "clip")
 #: the difficulty levels SMAC accepts ("7", VeryHard, is its default)
@@ -41,7 +41,8 @@ class BattleEnv(BatchedMultiAgentEnv):
         map_name: one of :func:`depp_envs.battle.data.maps.map_names` (default ``"8m"``, as in SMAC).
         scenario: a hand-placed :class:`~depp_envs.battle.data.maps.Scenario` instead of a map (tests).
         map: a user-defined map (dict or JSON file path, :func:`depp_envs.battle.data.maps.custom_map`);
-            ``map_name="custom"`` (id ``depp/Battle-custom-v0``) requires it.
+            ``map_name="custom"`` (id ``depp/Battle-custom-v0``) requires it. One source only:
+            ``scenario``, ``map`` and a named ``map_name`` exclude each other.
         num_envs: number of battles B.
         step_mul: ticks per agent step (8 = 0.5 game seconds).
         move_amount: move-target offset of the four move actions.
@@ -78,7 +79,7 @@ class BattleEnv(BatchedMultiAgentEnv):
 
     def __init__(
         self,
-        map_name: str = "8m",
+        map_name: str | None = None,
         *,
         scenario: Scenario | None = None,
         map: Any = None,  # the documented keyword of depp/Battle-custom-v0 (shadows the builtin here)
@@ -176,17 +177,25 @@ class BattleEnv(BatchedMultiAgentEnv):
                 path_planning=path_planning,
             ).items()
         }
+        sources = [k for k, given in (("scenario", scenario is not None), ("map", map is not None)) if given]
+        if map_name not in (None, "custom"):
+            sources.append(f"map_name={map_name!r}")
+        if len(sources) > 1:
+            raise ValueError(f"{where}: give one battle: {' and '.join(sources)} both describe one (a custom map: map_name='custom')")
         if scenario is not None:
             if not isinstance(scenario, Scenario):
-                raise ValueError(f"scenario must be a depp_envs.battle.data.maps.Scenario, got {type(scenario).__name__}")
+                raise ValueError(f"{where}: scenario must be a depp_envs.battle.Scenario, got {type(scenario).__name__}")
             layout = compile_scenario(scenario, fix_type_bits=fix_type_bits, path_planning=path_planning)
         elif map is not None or map_name == "custom":
             if map is None:
-                raise ValueError("map_name='custom' (depp/Battle-custom-v0) needs map=<dict or JSON file path>; see docs/battle.md")
+                raise ValueError(
+                    f"{where}: map_name='custom' (depp/Battle-custom-v0) needs map=<dict or JSON file path>; see docs/battle.md"
+                )
             layout = compile_map(custom_map(map), fix_type_bits=fix_type_bits, path_planning=path_planning)
         else:
+            map_name = "8m" if map_name is None else map_name
             if not isinstance(map_name, str):
-                raise ValueError(f"map_name must be a string, got {map_name!r}")
+                raise ValueError(f"{where}: map_name must be a string, got {map_name!r}")
             layout = compile_map(get_map(map_name), fix_type_bits=fix_type_bits, path_planning=path_planning)
         self.layout = layout
         self.map_name = layout.name
@@ -235,6 +244,13 @@ class BattleEnv(BatchedMultiAgentEnv):
         self.env_index_offset = int(env_index_offset)
         #: docs/reference/battle.md §2.1: nE * death value + win bonus + enemy HP and shields
         self.max_reward = self.n_enemies * self.reward_death_value + self.reward_win + layout.max_reward
+        if self.reward_scale and not self.max_reward > 0:
+            # the scaled reward divides by max_reward / reward_scale_rate
+            raise ValueError(
+                f"{where}: with reward_scale=True the maximal reward (n_enemies x reward_death_value + reward_win + the "
+                f"enemies' health and shields) must be > 0, got {self.max_reward:g}; raise reward_win or reward_death_value, "
+                "or pass reward_scale=False"
+            )
         self.sim = BattleSim(layout, self.num_envs, cooldown_jitter=cooldown_jitter, spawn_jitter=float(spawn_jitter), kernel=kernel)
         B, nA, U = self.num_envs, self.n_agents, layout.n_units
         self.last_action = np.zeros((B, nA, sizes.n_actions), dtype=np.float32)
@@ -269,12 +285,11 @@ class BattleEnv(BatchedMultiAgentEnv):
         it does not depend on B, and runs with different root seeds share no stream (with
         ``seed + g``, seeds s and s + 1 of a B-battle batch would share B - 1 of their streams).
         """
+        seed = check_seed(self.env_name, seed)
         if seed is None:
             return np.random.SeedSequence().spawn(self.num_envs)
-        if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"seed must be a non-negative int or None, got {seed!r}")
         first = self.env_index_offset
-        return [np.random.SeedSequence(int(seed), spawn_key=(first + b,)) for b in range(self.num_envs)]
+        return [np.random.SeedSequence(seed, spawn_key=(first + b,)) for b in range(self.num_envs)]
 
     # ------------------------------------------------------------------ task hooks
     def _reset_copies(self, copies: np.ndarray, options: dict[str, Any] | None) -> None:

@@ -16,11 +16,12 @@ class StarCraft2Env:
     extras, docs/reference/battle.md §7.9). ``reset()`` returns ``(obs list, state)``; ``step(actions)`` returns
     ``(reward, terminated, info)`` with ``terminated`` True on timeouts too, ``info`` holding
     ``battle_won``, ``dead_allies``, ``dead_enemies`` and, on timeouts, ``episode_limit``.
-    Unavailable actions are executed as stop (alive) / no-op (dead) by default
+    Actions are integers; whole-number floats (``1.0``) are taken as SMAC's ``int(a)`` takes them,
+    other floats are refused. Unavailable actions are executed as stop (alive) / no-op (dead) by default
     (``invalid_action="noop"``); ``invalid_action="raise"`` refuses them like SMAC's assertion.
     """
 
-    def __init__(self, map_name: str = "8m", *, invalid_action: str = "noop", render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(self, map_name: str | None = None, *, invalid_action: str = "noop", render_mode: str | None = None, **kwargs: Any) -> None:
         for key in ("num_envs", "autoreset"):
             if key in kwargs:
                 raise ValueError(f"StarCraft2Env is a single battle without auto-reset; {key} cannot be set")
@@ -51,7 +52,9 @@ class StarCraft2Env:
         """Apply one action per agent; returns (reward, terminated, info) as SMAC does."""
         if self._last is None:
             raise RuntimeError("call reset() before step()")
-        arr = self.core.as_action_array(actions).reshape(-1)  # the core refuses floats, bools and strings
+        arr = self.core.as_action_array(actions).reshape(-1)
+        if arr.dtype.kind == "f" and np.all(np.isfinite(arr)) and np.all(arr == np.rint(arr)):
+            arr = arr.astype(np.int64)  # SMAC takes int(a): whole-number floats (1.0) are actions; 1.5 is refused by the core
         if arr.shape != (self.n_agents,):
             raise ValueError(f"battle: expected {self.n_agents} actions (one per agent), got {arr.shape[0]}")
         step = self.core.step(arr[None])

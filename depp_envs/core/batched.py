@@ -301,13 +301,15 @@ class BatchedMultiAgentEnv(abc.ABC):
             f"is out of range; actions are 0..{self.n_actions - 1}"
         )
 
-    def discrete_dtype_error(self, dtype: np.dtype) -> ValueError:
-        """The error for discrete actions that are not integers (bools, floats, strings, complex)."""
-        return ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {dtype}")
+    def discrete_dtype_error(self, dtype: np.dtype, agent: str | None = None, value: Any = None) -> ValueError:
+        """The error for discrete actions that are not integers (bools, floats, strings, complex); ``agent``: whose."""
+        whose = f" (agent {agent!r} sent {value!r})" if agent is not None else ""
+        return ValueError(f"{self.env_name}: discrete actions must be integers, got dtype {dtype}{whose}")
 
-    def continuous_dtype_error(self, dtype: np.dtype) -> ValueError:
-        """The error for continuous actions that are not real numbers (bools, strings, complex)."""
-        return ValueError(f"{self.env_name}: continuous actions must be real numbers (ints or floats), got dtype {dtype}")
+    def continuous_dtype_error(self, dtype: np.dtype, agent: str | None = None, value: Any = None) -> ValueError:
+        """The error for continuous actions that are not real numbers (bools, strings, complex); ``agent``: whose."""
+        whose = f" (agent {agent!r} sent {value!r})" if agent is not None else ""
+        return ValueError(f"{self.env_name}: continuous actions must be real numbers (ints or floats), got dtype {dtype}{whose}")
 
     def _refuse_discrete_dtype(self, arr: np.ndarray) -> None:
         # Python ints beyond int64 arrive as an object array: report the first as out of range

@@ -76,17 +76,31 @@ def check_real(
     """``value`` as a finite float within the bounds (``above``: strictly greater than)."""
     bounds = _bounds_text(minimum, maximum, above)
     wanted = f"a finite number {bounds}".rstrip()
-    if not is_real(value) or not math.isfinite(float(value)):
+    try:
+        x = float(value) if is_real(value) else math.nan
+    except OverflowError:  # an int beyond float's range
+        x = math.inf
+    if not math.isfinite(x):
         raise ValueError(f"{_prefix(where)}{name} must be {wanted}, got {value!r}")
-    x = float(value)
     if (minimum is not None and x < minimum) or (maximum is not None and x > maximum) or (above is not None and x <= above):
         raise ValueError(f"{_prefix(where)}{name} must be {wanted}, got {value!r}")
     return x
 
 
+def check_seed(where: str, seed: Any) -> int | None:
+    """A reset seed: None or an int >= 0 (numpy integers included), as a Python int."""
+    if seed is None:
+        return None
+    if not is_integer(seed) or seed < 0:
+        raise ValueError(f"{_prefix(where)}seed must be None or an int >= 0, got {seed!r}")
+    return int(seed)
+
+
 def check_choice(where: str, name: str, value: Any, choices: Iterable[Any]) -> Any:
     """``value`` if it is one of ``choices`` (compared with ==, types checked: 1 is not "1")."""
     allowed = tuple(choices)
+    if isinstance(value, np.generic) and not isinstance(value, np.bool_):
+        value = value.item()  # numpy strings and integers compare as their Python type
     if not any(type(value) is type(c) and value == c for c in allowed):
         raise ValueError(f"{_prefix(where)}{name} must be one of {', '.join(repr(c) for c in allowed)}, got {value!r}")
     return value

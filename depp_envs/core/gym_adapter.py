@@ -20,7 +20,7 @@ import numpy as np
 from gymnasium import spaces
 
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step
-from depp_envs.core.checks import is_integer
+from depp_envs.core.checks import check_seed
 from depp_envs.core.parallel import build_single_copy
 
 GYM_APIS = ("joint", "gymma")
@@ -66,8 +66,7 @@ class _SingleCopyGymEnv(gym.Env):
         self._window = None
 
     def _core_reset(self, seed: int | None, options: dict | None) -> Step:
-        if is_integer(seed):
-            seed = int(seed)  # Gymnasium's own seeding takes only Python ints; numpy ints work everywhere here
+        seed = check_seed(self.core.env_name, seed)  # Gymnasium's own seeding takes only Python ints
         super().reset(seed=seed)
         step = self.core.reset(seed=seed, options=options)
         self._last = step

@@ -26,6 +26,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step
+from depp_envs.core.checks import check_seed
 from depp_envs.core.gym_adapter import joint_spaces
 from depp_envs.core.parallel import construct_task
 
@@ -78,8 +79,8 @@ class JointActionVectorEnv(VectorEnv):
             if len(seed) != self.num_envs or any(s != seed[0] + j for j, s in enumerate(seed)):
                 raise ValueError(f"seed as a list must be [s, s + 1, ..., s + {self.num_envs - 1}] (copy j is seeded s + j), got {seed!r}")
             seed = seed[0]
+        seed = check_seed(self.core.env_name, seed)
         if seed is not None:
-            seed = int(seed)
             self._np_random, self._np_random_seed = gym.utils.seeding.np_random(seed)
         step = self.core.reset(seed=seed, options=options)
         return step.obs.copy(), self._infos(step)

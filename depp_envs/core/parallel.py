@@ -168,7 +168,7 @@ class ParallelEnvAdapter(ParallelEnv):
             for agent in self.agents:
                 value = core.as_action_array(actions[agent])
                 if value.dtype.kind not in "fiu":
-                    raise core.continuous_dtype_error(value.dtype)
+                    raise core.continuous_dtype_error(value.dtype, agent, actions[agent])
                 if value.shape != core.action_space.shape:
                     raise ValueError(
                         f"{core.env_name}: action of agent {agent!r} must have shape {core.action_space.shape}, got {value.shape}"
@@ -255,7 +255,7 @@ def _as_discrete_action(core: BatchedMultiAgentEnv, agent: int, value: Any) -> i
     if arr.shape != ():
         raise ValueError(f"{core.env_name}: action of agent {core.possible_agents[agent]!r} must be an integer scalar, got {value!r}")
     if arr.dtype.kind not in "iu":
-        raise core.discrete_dtype_error(arr.dtype)
+        raise core.discrete_dtype_error(arr.dtype, core.possible_agents[agent], value)
     action = int(arr)
     if not 0 <= action < core.n_actions:
         raise core.action_out_of_range(action, agent, 0)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from depp_envs.core import threads
+from depp_envs.core.checks import check_seed
 
 _BUFFER_ELEMENTS = 1 << 22  # total float64 numbers held per stream across all copies (32 MiB)
 
@@ -122,10 +123,7 @@ _THREADED_REFILL_COPIES = 256
 
 def copy_seeds(seed: int | None, num_envs: int) -> list:
     """Seeds for B copies: ``seed + j`` (docs/reference/interfaces.md §9), or fresh entropy when seed is None."""
+    seed = check_seed("", seed)
     if seed is None:
         return np.random.SeedSequence().spawn(num_envs)
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-        raise ValueError(f"seed must be an int or None, got {seed!r}")
-    if seed < 0:
-        raise ValueError(f"seed must be non-negative, got {seed}")
-    return [int(seed) + j for j in range(num_envs)]
+    return [seed + j for j in range(num_envs)]

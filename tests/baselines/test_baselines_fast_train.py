@@ -258,3 +258,67 @@ def test_gradient_step_matches_reference_loss_and_gradients(cls, policy, mixer_f
     for got, want in zip(captured["grads"], ref_grads):  # float32 rounding of differently ordered sums
         torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5 * float(want.abs().max()))
     assert model.logger.name_to_value["train/loss"] == pytest.approx(float(ref_loss.detach()), rel=1e-5)
+
+
+# ------------------------------------------------------------------------------ the shared step, every mixing algorithm
+def padded_mixing_loss(model, batch) -> torch.Tensor:
+    """The loss of the mixing algorithms over the whole padded batch (full unrolls, mixers on every index)."""
+    policy = model.policy
+    mask = batch.mask
+    qs = policy.unroll(batch.obs, batch.actions)
+    q_tot = model.joint_q_values(qs[:, :-1], batch.actions[:, :-1], batch.state[:, :-1], batch.obs[:, :-1], batch.avail[:, :-1])
+    with torch.no_grad():
+        target_qs = policy.unroll(batch.obs, batch.actions, target=True)
+        greedy = masked_argmax(qs.detach(), batch.avail)
+        target_tot = model.joint_q_values(target_qs, greedy, batch.state, batch.obs, batch.avail, target=True)
+        targets = reference_td_lambda(batch.reward, batch.terminated, mask, target_tot, model.gamma, model.td_lambda)
+    td_error = (q_tot - targets) * mask
+    return 0.5 * (td_error**2).sum() / mask.sum()
+
+
+def padded_wqmix_loss(model, batch) -> torch.Tensor:
+    """WQMIX's two losses over the whole padded batch (docs/reference/algorithms.md §5.6)."""
+    from baselines.algos.wqmix import wqmix_weights
+
+    policy, mask, taken = model.policy, batch.mask, batch.actions
+    qs = policy.unroll(batch.obs, taken)
+    chosen = qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1)
+    q_tot = policy.mix(chosen, batch.state[:, :-1])
+    greedy = masked_argmax(qs.detach(), batch.avail)
+    central_qs = policy.central_unroll(batch.obs, taken)
+    central_q = policy.central_mix(central_qs[:, :-1].gather(3, taken[:, :-1].unsqueeze(-1)).squeeze(-1), batch.state[:, :-1])
+    with torch.no_grad():
+        target_central = policy.central_unroll(batch.obs, taken, target=True).gather(3, greedy.unsqueeze(-1)).squeeze(-1)
+        target_tot = policy.central_mix(target_central, batch.state, target=True)
+        targets = reference_td_lambda(batch.reward, batch.terminated, mask, target_tot, model.gamma, model.td_lambda)
+    weights = wqmix_weights(model.weighting, model.w, q_tot, targets, taken[:, :-1], greedy[:, :-1], target_tot[:, :-1])
+    qmix_loss = (weights * ((q_tot - targets) * mask) ** 2).sum() / mask.sum()
+    central_loss = 0.5 * (((central_q - targets) * mask) ** 2).sum() / mask.sum()
+    return model.qmix_loss * qmix_loss + model.central_loss * central_loss
+
+
+@pytest.mark.parametrize("name", ["Qatten", "QPLEX", "OWQMIX", "CWQMIX", "VDN", "QMIX"])
+def test_the_shared_step_equals_the_padded_computation(name):
+    import baselines
+
+    model = _model_with_varied_episodes(getattr(baselines, name))
+    batch = model.replay_buffer.sample(6)
+    assert 0 < float(batch.mask.mean()) < 1  # padding present: the valid-row path differs from the padded one
+    reference = copy.deepcopy(model)
+    ref_loss = (padded_wqmix_loss if name.endswith("WQMIX") else padded_mixing_loss)(reference, batch)
+    ref_grads = torch.autograd.grad(ref_loss, reference.policy.trainable_parameters(), allow_unused=True)
+    captured = {}
+
+    def capture(loss, optimizer, params):
+        captured.update(loss=loss.detach(), grads=torch.autograd.grad(loss, params, allow_unused=True))
+        return 0.0
+
+    model.replay_buffer.sample = lambda k: batch
+    model._gradient_step = capture
+    model.train()
+    torch.testing.assert_close(captured["loss"], ref_loss.detach(), rtol=1e-5, atol=1e-6)
+    for got, want in zip(captured["grads"], ref_grads):
+        if want is None:
+            assert got is None or not got.abs().any()
+            continue
+        torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-5 * float(want.abs().max()) + 1e-8)

@@ -241,3 +241,13 @@ def test_learning_rate_schedules_are_saved_without_pickles(tmp_path):
     with pytest.warns(UserWarning, match="is a Python callable.*saved as its current value 0.002"):
         lambda_model.save(tmp_path / "lambda.zip")
     assert QMIX.load(tmp_path / "lambda.zip").lr_schedule(0.3) == pytest.approx(2e-3)
+
+
+def test_a_numpy_learning_rate_is_a_number_not_a_callable(tmp_path):
+    import warnings
+
+    model = QMIX.from_preset("qmix_matrix", env=GAME, seed=0, batch_size=16, buffer_size=64, learning_rate=np.float32(1e-3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "is a Python callable" warning
+        model.save(tmp_path / "m.zip")
+    assert QMIX.load(tmp_path / "m.zip").lr_schedule(0.5) == pytest.approx(1e-3)

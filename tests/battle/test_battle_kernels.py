@@ -5,7 +5,7 @@ collision pairs (P4) and the feature writer; ``kernel="numpy"`` is the reference
 same seed and the same actions must agree bit for bit (``tobytes``, so even the sign of a zero
 counts) in every output and in the engine state, step after step, over random rollouts with
 auto-resets, on maps that exercise every kernel and every fallback (walls, air units, healers,
-structures, the Colossus-hunting AI). Skipped without numba.
+structures, the Colossus-hunting AI).
 """
 
 from __future__ import annotations

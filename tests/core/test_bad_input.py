@@ -6,6 +6,8 @@ quotes them, so a check that goes missing or changes its wording fails here.
 
 from __future__ import annotations
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -68,10 +70,25 @@ def test_numbers_out_of_range_are_refused(env_id, key, value, message):
         build(env_id, **{key: value})
 
 
-def test_reward_scale_rate_zero_no_longer_reaches_the_reward_division():
-    # unchecked, it would build and then divide by zero at the first step
+def test_rewards_that_would_divide_by_zero_are_refused_at_construction():
+    # unchecked, each would build and then give inf / NaN rewards at the first step
     with pytest.raises(ValueError, match="reward_scale_rate"):
         depp_envs.make(BATTLE, reward_scale_rate=0)
+    with pytest.raises(ValueError, match=r"with reward_scale=True the maximal reward .* must be > 0, got 0"):
+        depp_envs.make(BATTLE, reward_death_value=-15, reward_win=-90)  # 3 x -15 - 90 + 135 HP = 0
+    assert depp_envs.make_batched(BATTLE, num_envs=1, reward_death_value=-15, reward_win=-90, reward_scale=False).max_reward == 0
+
+
+def test_one_battle_source_at_a_time():
+    with pytest.raises(ValueError, match=r"give one battle: map and map_name='3m'"):
+        depp_envs.make(BATTLE, map=MAP)
+    assert build(CUSTOM, map=MAP).map_name == "custom"
+
+
+def test_numpy_strings_and_huge_ints_get_the_usual_answers():
+    assert build(BATTLE, difficulty=np.str_("7"), invalid_action=np.str_("noop")).invalid_action == "noop"
+    with pytest.raises(ValueError, match=r"battle: reward_win must be a finite number, got 10{400}"):
+        build(BATTLE, reward_win=10**400)
 
 
 @pytest.mark.parametrize(
@@ -197,7 +214,7 @@ def _views():
     "bad, message",
     [
         (True, "battle: discrete actions must be integers, got dtype bool"),
-        (1.0, "battle: discrete actions must be integers, got dtype float64"),
+        (1.5, "battle: discrete actions must be integers, got dtype float64"),
         ("1", "battle: discrete actions must be integers, got dtype <U"),
         (1 + 0j, "battle: discrete actions must be integers, got dtype complex128"),
         (2**70, r"battle: action 1180591620717411303424 of agent 'marine_0' \(copy 0\) is out of range; actions are 0..8"),
@@ -211,9 +228,31 @@ def test_every_view_refuses_a_bad_discrete_action_with_the_core_message(bad, mes
     for step in views.values():
         with pytest.raises(ValueError, match=f"^{message}"):
             step([bad, 1, 1])
-        # and the view still works: the refused action changed nothing
-        step([1, 1, 1])
+        step([1, 1, 1])  # the view still works
     assert set(views) == {"core", "pettingzoo", "joint gymnasium", "gymma", "vector", "smac"}
+
+
+def test_a_refused_action_changes_nothing():
+    refused, clean = (depp_envs.make_batched(BATTLE, num_envs=1) for _ in range(2))
+    refused.reset(seed=4), clean.reset(seed=4)
+    with pytest.raises(ValueError):
+        refused.step([[9, 1, 1]])
+    a, b = refused.step([[1, 1, 1]]), clean.step([[1, 1, 1]])
+    assert np.array_equal(a.obs, b.obs) and np.array_equal(a.state, b.state) and a.reward[0] == b.reward[0]
+
+
+def test_the_pettingzoo_view_names_the_agent_and_the_value():
+    pz = depp_envs.make(BATTLE)
+    pz.reset(seed=0)
+    with pytest.raises(ValueError, match=r"got dtype float64 \(agent 'marine_1' sent 0.5\)"):
+        pz.step({"marine_0": 1, "marine_1": 0.5, "marine_2": 1})
+
+
+def test_the_smac_view_takes_whole_number_floats_as_smac_does():
+    smac = StarCraft2Env("3m")
+    smac.reset()
+    reward, terminated, info = smac.step(np.ones(3, dtype=np.float32))  # SMAC's int(a)
+    assert terminated is False and "battle_won" in info
 
 
 def test_wrong_shapes_are_refused():
@@ -293,8 +332,15 @@ def test_numpy_integer_seeds_work_everywhere(seed):
 
 
 @pytest.mark.parametrize("seed", [-1, True, 2.5, "3"])
-def test_bad_seeds_are_refused(seed):
-    with pytest.raises(ValueError, match="seed"):
-        depp_envs.make_batched(BATTLE, num_envs=1).reset(seed=seed)
-    with pytest.raises(ValueError, match="seed"):
-        depp_envs.make_batched(DISCRETE_PP, num_envs=1).reset(seed=seed)
+def test_bad_seeds_are_refused_in_every_view(seed):
+    resets = {
+        "battle core": depp_envs.make_batched(BATTLE, num_envs=1).reset,
+        "discrete pp core": depp_envs.make_batched(DISCRETE_PP, num_envs=1).reset,
+        "pettingzoo": depp_envs.make(BATTLE).reset,
+        "joint gymnasium": gym.make(BATTLE).reset,
+        "gymma": gym.make("depp-gymma/Battle-3m-v0").reset,
+        "vector": gym.make_vec(BATTLE, num_envs=1, vectorization_mode="vector_entry_point").reset,
+    }
+    for reset in resets.values():
+        with pytest.raises(ValueError, match=rf"seed must be None or an int >= 0, got {re.escape(repr(seed))}"):
+            reset(seed=seed)

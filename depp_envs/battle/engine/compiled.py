@@ -1,4 +1,4 @@
-"""Compiled kernels of the battle engine (the optional ``fast`` extra: numba).
+"""Compiled kernels of the battle engine (numba).
 
 The hottest parts of a step in a profile of random play on 3m, 5m_vs_6m and 27m_vs_30m (the enemy
 AI, the collision pairs, movement, weapons and the observation writer took about three quarters

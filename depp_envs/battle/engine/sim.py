@@ -45,6 +45,7 @@ from depp_envs.battle.data.units import (
 )
 from depp_envs.battle.engine import compiled, enemy_ai
 from depp_envs.battle.world.terrain import MAP_SIZE
+from depp_envs.core.checks import check_choice
 
 #: engine kernels: "auto" (= "numba", depp_envs.battle.engine.compiled), "numba", "numpy"
 KERNELS = ("auto", "numba", "numpy")
@@ -52,8 +53,7 @@ KERNELS = ("auto", "numba", "numpy")
 
 def resolve_kernel(kernel: str) -> str:
     """The kernel that runs for a ``kernel`` setting: ``"numba"`` or ``"numpy"``."""
-    if kernel not in KERNELS:
-        raise ValueError(f"battle: kernel must be one of {KERNELS}, got {kernel!r}")
+    kernel = check_choice("battle", "kernel", kernel, KERNELS)
     return "numba" if kernel == "auto" else kernel
 
 
