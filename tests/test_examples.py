@@ -358,12 +358,15 @@ def test_the_readme_architecture_map_names_real_folders():
     parents: list[str] = []
     named = 0
     for line in block.group(1).splitlines():
-        token = line.split()[0] if line.strip() and not line.startswith(" " * 20) else ""
-        if not token.endswith("/") or "," in token:
+        if not line.strip() or line.startswith(" " * 20):  # a continued description
             continue
         depth = (len(line) - len(line.lstrip())) // 2
-        parents = parents[:depth] + [token]
-        path = ROOT.joinpath(*parents)
-        assert path.is_dir(), f"README's architecture map names {'/'.join(parents)}, which is not a folder"
-        named += 1
-    assert named >= 10
+        # the names before the description: "core/", "networks/, policies/", "features.py, env.py"
+        names = re.match(r"\s*((?:[\w.]+/?(?:, )?)+)", line).group(1).split(", ")
+        for name in names:
+            path = ROOT.joinpath(*parents[:depth], name)
+            assert path.exists(), f"README's architecture map names {path.relative_to(ROOT)}, which does not exist"
+            named += 1
+        if len(names) == 1 and names[0].endswith("/"):
+            parents = parents[:depth] + [names[0]]
+    assert named >= 20
