@@ -8,6 +8,7 @@ Agents are named as SMAC's PettingZoo wrapper names them (``marine_0``, ``stalke
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, ClassVar
 
 import numpy as np
@@ -200,18 +201,8 @@ class BattleEnv(BatchedMultiAgentEnv):
         self.layout = layout
         self.map_name = layout.name
         limit = resolve_episode_limit(episode_limit, max_cycles, default=layout.limit, where=self.env_name)
-        self.feature_flags = FeatureFlags(
-            obs_all_health=obs_all_health,
-            obs_own_health=obs_own_health,
-            obs_last_action=obs_last_action,
-            obs_pathing_grid=obs_pathing_grid,
-            obs_terrain_height=obs_terrain_height,
-            obs_instead_of_state=obs_instead_of_state,
-            obs_timestep_number=obs_timestep_number,
-            state_last_action=state_last_action,
-            state_timestep_number=state_timestep_number,
-            move_amount=move_amount,
-        )
+        observation_flags = {f.name: flags[f.name] for f in dataclasses.fields(FeatureFlags) if f.name in flags}
+        self.feature_flags = FeatureFlags(**observation_flags, move_amount=move_amount)
         self.features = FeatureBuilder(layout, self.feature_flags, limit)
         sizes = self.features.sizes
         super().__init__(

@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from depp_envs.battle.env import BattleEnv
+from depp_envs.core.render import CopyRenderer
 
 
 class StarCraft2Env:
@@ -35,7 +36,7 @@ class StarCraft2Env:
         self._seed = kwargs.get("seed")
         self._episode_steps = 0
         self._last = None
-        self._window = None
+        self._renderer = CopyRenderer(self.core, f"battle {self.map_name}", self.core.metadata["render_fps"])
         self._started = False
         self._stats = {"battles_won": 0, "battles_game": 0, "battles_draw": 0, "timeouts": 0, "restarts": 0}
 
@@ -130,26 +131,14 @@ class StarCraft2Env:
 
     def render(self, mode: str | None = None) -> np.ndarray | None:
         """``"rgb_array"`` returns the picture; ``"human"`` shows it in a pygame window."""
-        mode = mode or self.core.render_mode or "human"
-        frame = self.core.render_rgb(0)
-        if mode == "rgb_array":
-            return frame
-        from depp_envs.core.render import HumanWindow
-
-        if self._window is None:
-            self._window = HumanWindow(f"battle {self.map_name}", self.core.metadata["render_fps"])
-        self._window.show(frame)
-        return None
+        return self._renderer.render(mode or self.core.render_mode or "human")
 
     def save_replay(self) -> None:
         """Accepted for SMAC compatibility; there is no SC2 replay."""
 
     def close(self) -> None:
         """Release the render window."""
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-        self.core.close()
+        self._renderer.close()
 
     # helpers
     def _step(self):

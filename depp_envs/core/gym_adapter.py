@@ -22,6 +22,7 @@ from gymnasium import spaces
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step
 from depp_envs.core.checks import check_seed
 from depp_envs.core.parallel import build_single_copy
+from depp_envs.core.render import CopyRenderer
 
 GYM_APIS = ("joint", "gymma")
 
@@ -63,7 +64,7 @@ class _SingleCopyGymEnv(gym.Env):
         self.possible_agents = list(self.core.possible_agents)
         self.n_agents = self.core.n_agents
         self._last: Step | None = None
-        self._window = None
+        self._renderer = CopyRenderer(self.core, self.metadata.get("name", "depp"), self.metadata.get("render_fps", 10))
 
     def _core_reset(self, seed: int | None, options: dict | None) -> Step:
         seed = check_seed(self.core.env_name, seed)  # Gymnasium's own seeding takes only Python ints
@@ -73,24 +74,10 @@ class _SingleCopyGymEnv(gym.Env):
         return step
 
     def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called with render_mode=None; nothing drawn")
-            return None
-        frame = self.core.render_rgb(0)
-        if self.render_mode == "rgb_array":
-            return frame
-        from depp_envs.core.render import HumanWindow
-
-        if self._window is None:
-            self._window = HumanWindow(self.metadata.get("name", "depp"), self.metadata.get("render_fps", 10))
-        self._window.show(frame)
-        return None
+        return self._renderer.render(self.render_mode)
 
     def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-        self.core.close()
+        self._renderer.close()
 
 
 class JointActionEnv(_SingleCopyGymEnv):

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import importlib
 import inspect
-import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -20,6 +19,7 @@ from pettingzoo.utils import wrappers
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from depp_envs.core.batched import BatchedMultiAgentEnv, Step
+from depp_envs.core.render import CopyRenderer
 
 
 def load_entry_point(entry_point: str | Callable[..., BatchedMultiAgentEnv]) -> Callable[..., BatchedMultiAgentEnv]:
@@ -105,7 +105,7 @@ class ParallelEnvAdapter(ParallelEnv):
         self.action_spaces = {a: env.action_space for a in self.possible_agents}
         self.state_space = env.state_space
         self._last: Step | None = None
-        self._window = None
+        self._renderer = CopyRenderer(env, self.metadata.get("name", "depp"), self.metadata.get("render_fps", 10))
 
     # spaces are cached objects: the same one on every call
     def observation_space(self, agent: str) -> spaces.Space:
@@ -199,24 +199,10 @@ class ParallelEnvAdapter(ParallelEnv):
         return self._last.state[0].astype(np.float32, copy=True)
 
     def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            warnings.warn(f"{self.core.env_name}: render() called with render_mode=None; nothing drawn", stacklevel=2)
-            return None
-        frame = self.core.render_rgb(0)
-        if self.render_mode == "rgb_array":
-            return frame
-        from depp_envs.core.render import HumanWindow
-
-        if self._window is None:
-            self._window = HumanWindow(self.metadata.get("name", "depp"), self.metadata.get("render_fps", 10))
-        self._window.show(frame)
-        return None
+        return self._renderer.render(self.render_mode)
 
     def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
-        self.core.close()
+        self._renderer.close()
 
     # ------------------------------------------------------------------ helpers
     def _observations(self, step: Step, agents: list[str]) -> dict[str, Any]:

@@ -7,6 +7,7 @@ without the ``render`` extra. Install it with ``pip install "depp-marl[render]"`
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,36 @@ def check_display() -> None:
             f"render_mode='human' needs a display, and there is none (pygame's video driver is {driver!r}); "
             "use render_mode='rgb_array', or record the episode to a file"
         )
+
+
+class CopyRenderer:
+    """Pictures of copy 0 of a core for the single-copy adapters: frames, or a window for "human"."""
+
+    def __init__(self, core: Any, title: str, fps: int) -> None:
+        self.core = core
+        self.title = title
+        self.fps = int(fps)
+        self._window: HumanWindow | None = None
+
+    def render(self, mode: str | None) -> np.ndarray | None:
+        """The frame for ``"rgb_array"``; shows it and returns None for ``"human"``; warns for None."""
+        if mode is None:
+            warnings.warn(f"{self.core.env_name}: render() called with render_mode=None; nothing drawn", stacklevel=3)
+            return None
+        frame = self.core.render_rgb(0)
+        if mode == "rgb_array":
+            return frame
+        if self._window is None:
+            self._window = HumanWindow(self.title, self.fps)
+        self._window.show(frame)
+        return None
+
+    def close(self) -> None:
+        """Close the window (if any) and the core."""
+        if self._window is not None:
+            self._window.close()
+            self._window = None
+        self.core.close()
 
 
 class HumanWindow:
