@@ -101,13 +101,9 @@ FEATURE_SETTINGS = np.dtype(
         ("ally_protoss", np.bool_),
         ("enemy_protoss", np.bool_),
         ("obs_last_action", np.bool_),
-        ("obs_pathing_grid", np.bool_),
-        ("obs_terrain_height", np.bool_),
-        ("obs_instead_of_state", np.bool_),
         ("obs_timestep_number", np.bool_),
         ("state_last_action", np.bool_),
         ("state_timestep_number", np.bool_),
-        ("ally_healers", np.bool_),
     ],
     align=True,
 )
@@ -150,16 +146,20 @@ class FeatureBuilder:
             "ally_protoss": layout.races[0] == "P",
             "enemy_protoss": layout.races[1] == "P",
             "obs_last_action": flags.obs_last_action,
-            "obs_pathing_grid": flags.obs_pathing_grid,
-            "obs_terrain_height": flags.obs_terrain_height,
-            "obs_instead_of_state": flags.obs_instead_of_state,
             "obs_timestep_number": flags.obs_timestep_number,
             "state_last_action": flags.state_last_action,
             "state_timestep_number": flags.state_timestep_number,
-            "ally_healers": bool(is_healer[:nA].any()),
         }
         for name, value in settings.items():
             self.settings[name] = value
+        #: the writer's switches (see :func:`write_battle_features`): the parts this env has, as True
+        present = {
+            "healers": bool(is_healer[:nA].any()),
+            "pathing_grid": flags.obs_pathing_grid,
+            "terrain_height": flags.obs_terrain_height,
+            "obs_as_state": flags.obs_instead_of_state,
+        }
+        self.switches = {name: True for name, here in present.items() if here}
         self._all_rows: np.ndarray | None = None
 
     def write(
@@ -186,7 +186,7 @@ class FeatureBuilder:
         U = sim.n_units
         n = rows.size
         blocks = threads.blocks_for_units(n, U, FEATURES_THREADED_MIN_UNITS)
-        threads.run_in_blocks(_write_rows, n, blocks, *args)
+        threads.run_in_blocks(lambda first, last: _write_rows(*args, first, last, **self.switches), n, blocks)
 
 
 #: the writer splits its battles over several threads from this many units in all (battles x units) on
@@ -204,9 +204,14 @@ def _inside(cells: np.ndarray, cx: int, cy: int) -> bool:
 @_inner
 def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndarray, ft: np.ndarray, type_bits: np.ndarray,
                           cells: np.ndarray, cfg, b: int, obs: np.ndarray, state: np.ndarray, avail: np.ndarray,  # noqa: ANN001
-                          alive_out: np.ndarray, health: np.ndarray, shield_frac: np.ndarray) -> None:  # fmt: skip
+                          alive_out: np.ndarray, health: np.ndarray, shield_frac: np.ndarray, healers: bool | None,
+                          pathing_grid: bool | None, terrain_height: bool | None, obs_as_state: bool | None) -> None:  # fmt: skip
     """Masks (§7.3), observations (§7.4), the state (§7.5) and agent liveness of battle b
     (``health``, ``shield_frac``: work buffers of one entry per unit).
+
+    The switches are True where the env has them and None where it has not (numba then leaves
+    their code out): ``healers`` (some agent heals), ``pathing_grid`` and ``terrain_height`` (the
+    flags ``obs_pathing_grid`` and ``obs_terrain_height``), ``obs_as_state`` (``obs_instead_of_state``).
 
     ``s`` is the engine's ``(B, U)`` unit records (:data:`depp_envs.battle.engine.kernels.UNIT_STATE`). Every value is a
     float64 expression (a bool factor as 1.0 / 0.0) rounded once to float32.
@@ -222,11 +227,8 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
     inv_sight = 1.0 / SIGHT_RANGE
     half = cfg.half_move
     # the switches as locals: the compiler then keeps them in registers across the stores below
-    ally_healers = cfg.ally_healers
     grid_step = cfg.grid_step
     obs_last_action = cfg.obs_last_action
-    pathing_grid = cfg.obs_pathing_grid
-    terrain_height = cfg.obs_terrain_height
     obs_timestep = cfg.obs_timestep_number
     ts = steps[b] / cfg.episode_limit
     for u in range(U):  # each fraction once per unit: the rows below read them nA times
@@ -253,7 +255,9 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
             else:
                 qx, qy = np.int64(np.floor(ax - half)), cyi
             avail[b, i, 2 + d] = _inside(cells, qx, qy) and cells[qy, qx].pathing > 0.0 and me
-        healer = ally_healers and ft[i].is_healer  # the attack slots of everyone else: with the enemy rows below
+        healer = False  # the attack slots of everyone else: with the enemy rows below
+        if healers is not None:
+            healer = ft[i].is_healer
         if healer:  # a healer's slot 6 + j is ally j: alive, not a healer, within 6 (full HP allowed)
             for e in range(nE):
                 avail[b, i, N_BASE_ACTIONS + e] = False
@@ -267,14 +271,14 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
         for d in range(4):
             obs[b, i, d] = 1.0 if avail[b, i, 2 + d] else 0.0
         col = 4
-        if pathing_grid:  # 1 off the map
+        if pathing_grid is not None:  # 1 off the map
             for k in range(8):
                 gx = cxi + GRID_OFFSETS[k][0] * grid_step
                 gy = cyi + GRID_OFFSETS[k][1] * grid_step
                 v = cells[gy, gx].pathing if _inside(cells, gx, gy) else 1.0
                 obs[b, i, col + k] = np.float32(v) * np.float32(fme)
             col += 8
-        if terrain_height:  # 1 off the map
+        if terrain_height is not None:  # 1 off the map
             for k in range(8):
                 gx = cxi + GRID_OFFSETS[k][0] * grid_step
                 gy = cyi + GRID_OFFSETS[k][1] * grid_step
@@ -350,7 +354,7 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
         if obs_timestep:  # after SMAC's reserved own slot, always 0
             obs[b, i, col + 1] = np.float32(ts * fme)
     # ---- state (§7.5)
-    if cfg.obs_instead_of_state:
+    if obs_as_state is not None:
         width = obs.shape[2]
         for i in range(nA):
             for k in range(width):
@@ -396,9 +400,11 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
 
 
 @_jit
-def _write_rows(s, last_action, steps, ft, type_bits, cells, settings, obs, state, avail, alive_out, rows, first, last):  # noqa: ANN001, ANN202
+def _write_rows(s, last_action, steps, ft, type_bits, cells, settings, obs, state, avail, alive_out, rows, first, last,  # noqa: ANN001, ANN202
+                healers=None, pathing_grid=None, terrain_height=None, obs_as_state=None):  # fmt: skip
     cfg = settings[0]
     health = np.empty(s.shape[1])
     shield_frac = np.empty(s.shape[1])
     for k in range(first, last):
-        write_battle_features(s, last_action, steps, ft, type_bits, cells, cfg, rows[k], obs, state, avail, alive_out, health, shield_frac)
+        write_battle_features(s, last_action, steps, ft, type_bits, cells, cfg, rows[k], obs, state, avail, alive_out, health, shield_frac,
+                              healers, pathing_grid, terrain_height, obs_as_state)  # fmt: skip

@@ -141,3 +141,47 @@ def test_two_overlapping_marines_pushed_apart_in_one_tick() -> None:
     sim.tick()
     assert sim.x[0, 0] == pytest.approx(9.75, abs=1e-12) and sim.x[0, 1] == pytest.approx(10.5, abs=1e-12)
     assert sim.y[0, 0] == 16.0 and sim.y[0, 1] == 16.0
+
+
+_COMPILED_PHASES = """
+import json
+from depp_envs.battle import BattleEnv
+from depp_envs.battle.engine import kernels
+from depp_envs.battle import features
+env = BattleEnv({map_name!r}, num_envs=2)
+env.reset(seed=0)
+env.sim.ticks(2)
+names = ("enemy_orders", "enemy_healers", "attack_colossi", "heal", "area_hits", "weapons", "deaths")
+compiled = {{name: len(getattr(kernels, name).signatures) > 0 for name in names}}
+print(json.dumps({{"phases": env.sim.phases, "writer": env.features.switches, "compiled": compiled}}))
+"""
+
+
+@pytest.mark.parametrize(
+    ("map_name", "phases", "absent"),
+    [
+        ("3m", {}, {"enemy_healers", "attack_colossi", "heal", "area_hits"}),
+        ("MMM", {"healing": True}, {"attack_colossi", "area_hits"}),
+        ("so_many_baneling", {"special": True}, {"enemy_healers", "attack_colossi", "heal"}),
+    ],
+)
+def test_a_map_compiles_only_its_own_phases(map_name: str, phases: dict, absent: set, tmp_path) -> None:
+    """The phase switches leave out what a map does not have: in a process with an empty kernel cache,
+    stepping 3m compiles neither the healer, the Colossus-hunt and heal phases nor the area damage
+    (which keeps the first process after an install short), while each map compiles what it has."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}  # numba's user cache goes first: nothing cached yet
+    out = subprocess.run(
+        [sys.executable, "-c", _COMPILED_PHASES.format(map_name=map_name)], env=env, capture_output=True, text=True, check=True
+    )
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    assert report["phases"] == phases
+    assert report["writer"] == ({"healers": True} if map_name == "MMM" else {})
+    compiled = report["compiled"]
+    assert compiled["weapons"] and compiled["deaths"] and compiled["enemy_orders"]
+    assert {name for name in absent if compiled[name]} == set()
+    assert {name for name in set(compiled) - absent if not compiled[name]} == set()

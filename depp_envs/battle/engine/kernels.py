@@ -27,6 +27,10 @@ with its compiled lookups) and the per-map switches (:data:`TICK_SETTINGS`). Cla
 ``a if a > b else b`` (max) and ``a if a < b else b`` (min), the operand numpy's ``maximum`` and
 ``minimum`` pick on ties, so that the recorded trajectories (tests/data/golden_hashes.json) keep
 the sign of every zero.
+The phases that only some maps have (healers, the Colossus hunt, line, splash and burst weapons)
+sit behind phase switches, keyword arguments of :func:`run_ticks` that are True or None: numba
+leaves out the code behind ``if switch is not None`` when the switch is None, so a map compiles
+only its own phases (each combination once, on first use).
 Small helpers that run per battle or per unit inside a phase (:func:`terrain_step`,
 :func:`apply_hits`, :func:`splitmix_uniform`) are inlined; a compiled call costs more than their
 work. Compiled code is cached on disk next to this file (``cache=True``) when the folder is writable.
@@ -143,8 +147,6 @@ TICK_SETTINGS = np.dtype(
         ("enemy_ai", np.int64),  # ENEMY_AI_NONE, ENEMY_AI_STANDARD or ENEMY_AI_ATTACK_COLOSSI
         ("enemy_healers", np.bool_),  # some enemy is a healer (E10)
         ("any_collision", np.bool_),
-        ("special", np.bool_),  # some unit has a line or splash weapon
-        ("has_heal", np.bool_),  # some unit is a healer
         ("cooldown_jitter", np.bool_),  # SC2's random weapon delay, U[-1, +2] ticks per shot (§3.5 T4)
         ("path_planning", np.bool_),
         ("any_shield", np.bool_),
@@ -572,7 +574,7 @@ def area_hits(s: np.ndarray, c: np.ndarray, p: np.void, b: int, a: int, target: 
 
 
 @_phase
-def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: bool, jitter: bool, first: int, last: int,
+def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: bool | None, jitter: bool, first: int, last: int,
             us: np.void, hits: np.ndarray) -> None:  # fmt: skip
     """P5-P6: every alive unit's cooldown ticks down; a unit with an attack order, a ready weapon
     and its target in reach fires (period plus SC2's jitter, T4); then the damage of the tick in
@@ -581,7 +583,7 @@ def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: b
     U = s.shape[1]
     for b in range(first, last):
         n_sources = np.int64(0)  # typed counters: a literal 0 would compile the callees a second time
-        if special:
+        if special is not None:
             for a in range(U):
                 s[b, a].exploded = False
                 if s[b, a].pending_burst:
@@ -609,7 +611,7 @@ def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: b
             u.cooldown = period
             u.attack_count += 1
             u.fired_target = t
-            if special:
+            if special is not None:
                 us.source[n_sources] = a
                 n_sources += 1
             else:
@@ -617,7 +619,7 @@ def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: b
                     hits[n].target = t
                     hits[n].raw = p.raw_damage[a, t]
                     n += 1
-        if special:
+        if special is not None:
             for k in range(n_sources):
                 a = us.source[k]
                 if a < 0:  # the burst of a Baneling killed last tick
@@ -633,7 +635,7 @@ def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: b
                         n += 1
         if n:
             apply_hits(s, bs, c, b, n, us, hits)
-        if special:
+        if special is not None:
             for k in range(n_sources):
                 a = us.source[k]
                 if a >= 0 and c[a].effect == EFFECT_SPLASH:  # the Baneling explodes (P7 counts the death)
@@ -693,7 +695,7 @@ def off_creep_decay(s: np.ndarray, c: np.ndarray, first: int, last: int) -> None
 
 
 @_phase
-def deaths(s: np.ndarray, c: np.ndarray, special: bool, first: int, last: int) -> None:
+def deaths(s: np.ndarray, c: np.ndarray, special: bool | None, first: int, last: int) -> None:
     """P7: units at HP <= 0 die (HP and shield 0); a Baneling killed by damage bursts next tick;
     orders on dead targets end."""
     U = s.shape[1]
@@ -703,7 +705,7 @@ def deaths(s: np.ndarray, c: np.ndarray, special: bool, first: int, last: int) -
             u = s[b, v]
             if u.alive and u.hp <= 0.0:
                 died = True
-                if special and c[v].effect == EFFECT_SPLASH and not u.exploded:
+                if special is not None and c[v].effect == EFFECT_SPLASH and not u.exploded:
                     u.pending_burst = True
                 u.alive = False
                 u.hp = 0.0
@@ -739,23 +741,24 @@ def regenerate(s: np.ndarray, bs: np.ndarray, c: np.ndarray, cfg, first: int, la
 # ---------------------------------------------------------------------- the tick (§6)
 @_phase
 def tick(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, w: np.void, cfg, first: int, last: int,  # noqa: ANN001
-         us: np.void, hits: np.ndarray) -> None:  # fmt: skip
-    """One tick of battles ``first .. last - 1``: phases P1-P8 in the order of docs/reference/battle.md §6."""
+         us: np.void, hits: np.ndarray, healing: bool | None, colossi: bool | None, special: bool | None) -> None:  # fmt: skip
+    """One tick of battles ``first .. last - 1``: phases P1-P8 in the order of docs/reference/battle.md §6
+    (``healing``, ``colossi``, ``special``: the phase switches of :func:`run_ticks`)."""
     if cfg.enemy_ai == ENEMY_AI_STANDARD:  # P1
         enemy_orders(s, c, p, cfg.n_agents, first, last)
-        if cfg.enemy_healers:
+        if healing is not None and cfg.enemy_healers:
             enemy_healers(s, c, p, cfg.n_agents, first, last, us)
-    elif cfg.enemy_ai == ENEMY_AI_ATTACK_COLOSSI:
+    elif colossi is not None:  # ENEMY_AI_ATTACK_COLOSSI
         attack_colossi(s, c, p, cfg.n_agents, first, last)
     move(s, c, w, cfg.path_planning, first, last, us)  # P2, P3
     if cfg.any_collision:
         collide(s, c, p, w, first, last, us)  # P4
-    weapons(s, bs, c, p, cfg.special, cfg.cooldown_jitter, first, last, us, hits)  # P5, P6
-    if cfg.has_heal:
+    weapons(s, bs, c, p, special, cfg.cooldown_jitter, first, last, us, hits)  # P5, P6
+    if healing is not None:
         heal(s, c, first, last, us)  # P6: heals after the damage
     if cfg.any_decay:
         off_creep_decay(s, c, first, last)  # P7
-    deaths(s, c, cfg.special, first, last)  # P7
+    deaths(s, c, special, first, last)  # P7
     regenerate(s, bs, c, cfg, first, last)  # P8
     for b in range(first, last):
         bs[b].tick_count += 1
@@ -763,9 +766,14 @@ def tick(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, w: np.void, c
 
 @_jit
 def run_ticks(n_ticks: int, s: np.ndarray, bs: np.ndarray, c: np.ndarray, pairs: np.ndarray, world: np.ndarray, settings: np.ndarray,
-              scratch: np.ndarray, hits: np.ndarray, first: int, last: int) -> None:  # fmt: skip
+              scratch: np.ndarray, hits: np.ndarray, first: int, last: int,
+              healing: bool | None = None, colossi: bool | None = None, special: bool | None = None) -> None:  # fmt: skip
     """Advance battles ``first .. last - 1`` by ``n_ticks`` ticks each (``pairs``, ``world``,
     ``settings`` and ``scratch``: one-element PAIR_CONSTANTS, WORLD, TICK_SETTINGS and SCRATCH arrays).
+
+    The phase switches (:func:`phase_switches`) are True where the map has healers (E10 and the
+    heals of P6), the Colossus hunt (E7) or line, splash and burst weapons (§3.3), and None
+    where it has not.
 
     A few battles at a time (``battles_per_pass``) run all their ticks: each phase is one call over
     those battles, whose state stays in the cache from phase to phase."""
@@ -777,7 +785,13 @@ def run_ticks(n_ticks: int, s: np.ndarray, bs: np.ndarray, c: np.ndarray, pairs:
     for start in range(first, last, step):
         end = start + step if start + step < last else last
         for _ in range(n_ticks):
-            tick(s, bs, c, p, w, cfg, start, end, us, hits)
+            tick(s, bs, c, p, w, cfg, start, end, us, hits, healing, colossi, special)
+
+
+def phase_switches(healing: bool, colossi: bool, special: bool) -> dict[str, bool]:
+    """The keyword switches of :func:`run_ticks` for a map: the phases it has, each as ``True``."""
+    present = {"healing": healing, "colossi": colossi, "special": special}
+    return {name: True for name, here in present.items() if here}
 
 
 @_jit

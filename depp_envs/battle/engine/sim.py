@@ -205,8 +205,6 @@ class BattleSim:
             "enemy_ai": enemy_ai,
             "enemy_healers": bool(self.is_healer[nA:].any()),
             "any_collision": self.any_collision,
-            "special": bool(special.any()),
-            "has_heal": self.has_heal,
             "cooldown_jitter": self.cooldown_jitter,
             "path_planning": self.terrain.path_planning,
             "any_shield": bool(self.has_shield.any()),
@@ -217,9 +215,10 @@ class BattleSim:
         }
         for name, value in settings.items():
             self.settings[name] = value
+        self.phases = kernels.phase_switches(self.has_heal, enemy_ai == ENEMY_AI_ATTACK_COLOSSI, bool(special.any()))
         self.world = self.terrain.world_tables()
         # at most 2 hits per shot; a line or splash shot (or a burst) hits up to every unit
-        self._max_hits = 2 * U * (U if settings["special"] else 1)
+        self._max_hits = 2 * U * (U if "special" in self.phases else 1)
         self._scratch = [kernels.make_scratch(self._max_hits)]
         # ---- dynamic state: (B, U) records; the public arrays are views of their fields
         self.units = np.zeros((B, U), dtype=UNIT_STATE)
@@ -358,10 +357,12 @@ class BattleSim:
             self._scratch.append(kernels.make_scratch(self._max_hits))
         args = (int(n), self.units, self.battles, self.slots, self._pairs, self.world, self.settings)
         if blocks == 1:
-            kernels.run_ticks(*args, *self._scratch[0], 0, B)
+            kernels.run_ticks(*args, *self._scratch[0], 0, B, **self.phases)
             return
         block_of = {B * k // blocks: k for k in range(blocks)}  # the first battle of each block
-        threads.run_in_blocks(lambda first, last: kernels.run_ticks(*args, *self._scratch[block_of[first]], first, last), B, blocks)
+        threads.run_in_blocks(
+            lambda first, last: kernels.run_ticks(*args, *self._scratch[block_of[first]], first, last, **self.phases), B, blocks
+        )
 
     def thread_blocks(self) -> int:
         """Blocks of battles :meth:`ticks` runs on separate threads (1: one call over the whole batch)."""
