@@ -1,6 +1,7 @@
 """Cold start: how long a fresh Python process takes to import, make, reset and step an env.
 
     python benchmarks/cold_start.py [--ids depp/Battle-3m-v0 depp/DiscretePP-v0] [--repeats 3] [--python PATH]
+                                    [--tree OTHER_CHECKOUT --tree . --rounds 2]
 
 Two situations, each in new processes:
 
@@ -11,7 +12,10 @@ Two situations, each in new processes:
 
 Each process runs ``import depp_envs; env = depp_envs.make(id); env.reset(seed=0)`` (the PettingZoo
 env a worker builds), or builds a batch of 8 copies and steps it once (what training starts with),
-and is timed from its start to its exit by the parent. ``--python`` names the interpreter of the
+and is timed from its start to its exit by the parent: wall seconds, and in parentheses the CPU
+seconds the process used (user + system), which other load on a shared machine changes much less.
+With ``--tree`` (given twice or more) the packages of each checkout are measured in turn, ``--rounds``
+times, so that an old and a new tree are compared as alternated pairs in one run. ``--python`` names the interpreter of the
 environment to measure (default: this one), e.g. a virtual environment with only the user install
 ``pip install "depp-marl[fast]"``, whose imports are what a worker process pays. mpe2's
 ``simple_spread_v4.parallel_env()`` (the current version of ``simple_spread``) is measured the same way as a reference, when installed.
@@ -21,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -52,23 +57,31 @@ env.reset(seed=0)
 """
 
 
-def run_fresh(snippet: str, pythonpath: str | None, python: str = sys.executable) -> float:
-    """Seconds from starting a new interpreter (``python``) to the end of ``snippet``."""
+def run_fresh(snippet: str, pythonpath: str | None, python: str = sys.executable) -> tuple[float, float]:
+    """Wall and CPU seconds of a new interpreter (``python``) from its start to the end of ``snippet``."""
     env = dict(os.environ)
     if pythonpath is not None:
         env["PYTHONPATH"] = pythonpath
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     # run outside the repository: with -c the working directory comes first on sys.path
     subprocess.run([python, "-c", snippet], check=True, env=env, capture_output=True, cwd=tempfile.gettempdir())
-    return time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
 
 
-def fresh_copy() -> Path:
-    """The packages copied into a new temporary folder, without ``__pycache__`` (no compiled kernels)."""
+def fresh_copy(root: Path = ROOT) -> Path:
+    """The packages of checkout ``root`` copied into a new temporary folder, without ``__pycache__``
+    and numba's cache files (no compiled kernels)."""
     folder = Path(tempfile.mkdtemp(prefix="depp-cold-"))
     for package in PACKAGES:
-        shutil.copytree(ROOT / package, folder / package, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(root / package, folder / package, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
     return folder
+
+
+def _cell(wall: float, cpu: float, digits: int) -> str:
+    return f"{wall:.{digits}f} ({cpu:.{digits}f})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,26 +89,35 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--ids", nargs="+", default=["depp/Battle-3m-v0", "depp/DiscretePP-v0"])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--python", default=sys.executable, help="interpreter of the environment to measure depp-marl in")
+    parser.add_argument("--tree", dest="trees", action="append", type=Path, default=None, help="a checkout to measure (default: this one)")
+    parser.add_argument("--rounds", type=int, default=1, help="with several --tree: how often each is measured, alternated")
     args = parser.parse_args(argv)
-    print(f"depp-marl measured with {args.python}; mpe2 with {sys.executable}")
-    print("| what | first process after a fresh install (s) | fresh processes, cache in place (s) |\n|---|---|---|")
+    trees = [tree.resolve() for tree in args.trees] if args.trees else [ROOT]
+    print(f"depp-marl measured with {args.python}; mpe2 with {sys.executable}; wall seconds (CPU seconds)")
+    tree_column = "| tree " if len(trees) > 1 else ""
+    print(f"{tree_column}| what | first process after a fresh install (s) | fresh processes, cache in place (s) |")
+    print("|---" * (3 + (len(trees) > 1)) + "|")
     for env_id in args.ids:
         for what, template in (("import, make, reset", DEPP_SNIPPET), ("8 copies: import, make, reset, step", BATCHED_SNIPPET)):
             snippet = template.format(env_id=env_id)
-            folder = fresh_copy()
-            try:
-                first = run_fresh(snippet, str(folder), args.python)
-                warm = [run_fresh(snippet, str(folder), args.python) for _ in range(args.repeats)]
-            finally:
-                shutil.rmtree(folder, ignore_errors=True)
-            print(f"| `{env_id}`, {what} | {first:.1f} | {' / '.join(f'{w:.2f}' for w in warm)} |")
+            for _ in range(args.rounds if len(trees) > 1 else 1):
+                for tree in trees:
+                    folder = fresh_copy(tree)
+                    try:
+                        first = run_fresh(snippet, str(folder), args.python)
+                        warm = [run_fresh(snippet, str(folder), args.python) for _ in range(args.repeats)]
+                    finally:
+                        shutil.rmtree(folder, ignore_errors=True)
+                    name = f"| {tree} " if len(trees) > 1 else ""
+                    print(f"{name}| `{env_id}`, {what} | {_cell(*first, 1)} | {' / '.join(_cell(*w, 2) for w in warm)} |", flush=True)
     try:
         import mpe2  # noqa: F401
     except ImportError:
         print("| mpe2 simple_spread_v4 | (mpe2 not installed) | |")
     else:
         mpe = [run_fresh(MPE_SNIPPET, None) for _ in range(args.repeats)]
-        print(f"| mpe2 `simple_spread_v4.parallel_env()`, import, make, reset | - | {' / '.join(f'{w:.2f}' for w in mpe)} |")
+        cells = " / ".join(_cell(*w, 2) for w in mpe)
+        print(f"{'| mpe2 ' if len(trees) > 1 else ''}| mpe2 `simple_spread_v4.parallel_env()`, import, make, reset | - | {cells} |")
     return 0
 
 
