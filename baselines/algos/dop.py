@@ -18,6 +18,7 @@ import torch
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.buffers import EpisodeBatch
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
+from baselines.common.options import CRITIC_HIDDEN_DIM, MIXING_EMBED_DIM, OFF_BATCH_SIZE, integer, real
 from baselines.common.returns import tree_backup_targets
 
 
@@ -40,72 +41,38 @@ def _pad_time(x: torch.Tensor, length: int) -> torch.Tensor:
 class DOP(MultiAgentActorCriticAlgorithm):
     """Decomposed off-policy critic ``Q_tot = Mix(s, Q_i(u^i))`` and a credit-weighted decomposed policy gradient.
 
-    Args:
-        critic_lr: 5e-4 (honoured; the reference uses ``lr``).
-        buffer_size / batch_size: on-policy buffer (64) and its batches (32; critic uniform, actor latest).
-        off_buffer_size / off_batch_size: off-policy buffer (5000) and its uniform batch (64).
-        td_lambda: on-policy λ (0.8); tb_lambda: tree-backup λ (0.93); tb_step: tree-backup N (5).
-        target_update_interval: **critic gradient steps** between target copies (600).
-        entropy_coef: adaptive entropy coefficient (0, as the reference's commented-out term).
-        critic_hidden_dim: 256; mixing_embed_dim: 32.
-        exploration_steps / epsilon_start / epsilon_finish: 500k / 0.5 / 0.05.
-        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    Options: the actor-critic ones with DOP's defaults (``critic_lr`` honoured, unlike the
+    reference; ``target_update_interval`` counts critic gradient steps) and the tree-backup and
+    critic options below (``depp options dop``).
     """
 
     algo_name = "dop"
     critic = "dop"
     action_selector = "epsilon_multinomial"
+    options = (
+        OFF_BATCH_SIZE,
+        real("tb_lambda", 0.93, "λ of the off-policy tree-backup targets", keep=True),
+        integer("tb_step", 5, "tree-backup horizon N", keep=True),
+        CRITIC_HIDDEN_DIM.but(default=256, meaning="width of the per-agent critic network"),
+        MIXING_EMBED_DIM,
+    )
+    option_defaults = {
+        "learning_rate": 5e-4, "optimizer": "rmsprop", "critic_lr": 5e-4, "buffer_size": 64, "batch_size": 32,
+        "off_buffer_size": 5000, "td_lambda": 0.8, "target_update_interval": 600, "grad_norm_clip": 20.0,
+        "exploration_steps": 500_000, "epsilon_start": 0.5, "epsilon_finish": 0.05,
+    }  # fmt: skip
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 5e-4,
-        *,
-        optimizer: str = "rmsprop",
-        critic_lr: float = 5e-4,
-        buffer_size: int = 64,
-        batch_size: int = 32,
-        off_buffer_size: int = 5000,
-        off_batch_size: int = 64,
-        td_lambda: float = 0.8,
-        tb_lambda: float = 0.93,
-        tb_step: int = 5,
-        entropy_coef: float = 0.0,
-        critic_hidden_dim: int = 256,
-        mixing_embed_dim: int = 32,
-        target_update_interval: int = 600,
-        grad_norm_clip: float = 20.0,
-        exploration_steps: int = 500_000,
-        epsilon_start: float = 0.5,
-        epsilon_finish: float = 0.05,
-        **kwargs: Any,
-    ) -> None:
-        self.tb_lambda = float(tb_lambda)
-        self.tb_step = int(tb_step)
-        self.off_batch_size = int(off_batch_size)
-        if self.off_batch_size > off_buffer_size:
-            raise ValueError(f"DOP: off_batch_size ({off_batch_size}) cannot exceed off_buffer_size ({off_buffer_size})")
-        kwargs.setdefault("critic_kwargs", dict(critic_hidden_dim=critic_hidden_dim, mixing_embed_dim=mixing_embed_dim, hypernet_layers=1))
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        if values["off_batch_size"] > values["off_buffer_size"]:
+            raise ValueError(
+                f"DOP: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
+            )
+        if values["critic_kwargs"] is None:
+            values["critic_kwargs"] = dict(
+                critic_hidden_dim=values["critic_hidden_dim"], mixing_embed_dim=values["mixing_embed_dim"], hypernet_layers=1
+            )
         self._critic_steps_since_copy = 0
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            optimizer=optimizer,
-            critic_lr=critic_lr,
-            buffer_size=buffer_size,
-            batch_size=batch_size,
-            off_buffer_size=off_buffer_size,
-            td_lambda=td_lambda,
-            entropy_coef=entropy_coef,
-            target_update_interval=target_update_interval,
-            grad_norm_clip=grad_norm_clip,
-            exploration_steps=exploration_steps,
-            epsilon_start=epsilon_start,
-            epsilon_finish=epsilon_finish,
-            **kwargs,
-        )
+        super()._apply_options(values)
 
     def _train_iteration(self) -> None:
         if len(self.replay_buffer) < self.batch_size or len(self.off_buffer) < self.off_batch_size:

@@ -6,8 +6,6 @@ targets, ε 1 -> 0.05 over 100k steps, GRU 64, target copy every 200 episodes, c
 
 from __future__ import annotations
 
-from typing import Any
-
 from baselines.common.returns import td_lambda_targets
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
@@ -17,18 +15,7 @@ class IQL(ValueDecompositionAlgorithm):
 
     algo_name = "iql"
     mixer = None
-
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 5e-4,
-        *,
-        batch_size: int = 32,
-        td_lambda: float = 0.0,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(policy, env, learning_rate, batch_size=batch_size, td_lambda=td_lambda, **kwargs)
+    option_defaults = {"learning_rate": 5e-4, "batch_size": 32, "td_lambda": 0.0}
 
     def train(self) -> None:
         """One gradient step; the per-agent loss is averaged over valid agent-steps."""

@@ -13,51 +13,31 @@ from typing import Any
 
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
+from baselines.common.options import integer
 
 
 class LICA(MultiAgentActorCriticAlgorithm):
     """Policy-mixing critic ``Q(s, π_1..π_n)``; actors are trained end-to-end through it, plus adaptive entropy.
 
-    Args:
-        critic_lr: 5e-4; learning_rate (``lr``): actor, 2.5e-3.
-        target_update_interval: **critic updates** between hard target copies (200).
-        entropy_coef: c of ``-c·H/sg(H)`` (0.06; 0.03 for 3s5z_vs_3s6z).
-        lica_mixing_embed_dim / hypernet_embed_dim: E_L / Hl (64 / 64).
-        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    Options: the actor-critic ones with LICA's defaults (``target_update_interval`` counts critic
+    updates) and the critic's below (``depp options lica``).
     """
 
     algo_name = "lica"
     critic = "lica"
     action_selector = "categorical"
+    options = (
+        integer("lica_mixing_embed_dim", 64, "the critic's mixing width E_L"),
+        integer("hypernet_embed_dim", 64, "the critic's hypernetwork width Hl"),
+    )
+    option_defaults = {
+        "learning_rate": 2.5e-3, "critic_lr": 5e-4, "buffer_size": 128, "batch_size": 32, "td_lambda": 0.6, "entropy_coef": 0.06,
+    }  # fmt: skip
+    network_options = ("lica_mixing_embed_dim", "hypernet_embed_dim")
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 2.5e-3,
-        *,
-        critic_lr: float = 5e-4,
-        buffer_size: int = 128,
-        batch_size: int = 32,
-        td_lambda: float = 0.6,
-        entropy_coef: float = 0.06,
-        lica_mixing_embed_dim: int = 64,
-        hypernet_embed_dim: int = 64,
-        **kwargs: Any,
-    ) -> None:
-        kwargs.setdefault("critic_kwargs", dict(lica_mixing_embed_dim=lica_mixing_embed_dim, hypernet_embed_dim=hypernet_embed_dim))
+    def _apply_options(self, values: dict[str, Any]) -> None:
         self._critic_updates_since_copy = 0
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            critic_lr=critic_lr,
-            buffer_size=buffer_size,
-            batch_size=batch_size,
-            td_lambda=td_lambda,
-            entropy_coef=entropy_coef,
-            **kwargs,
-        )
+        super()._apply_options(values)
 
     def _maybe_update_target(self) -> None:
         """Hard copy every ``target_update_interval`` critic updates (not episodes)."""

@@ -16,6 +16,7 @@ from typing import Any
 
 import torch
 
+from baselines.common.options import HYPERNET_EMBED, MIXING_EMBED_DIM, MONOTONIC, Option, choice, integer, unused
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 KEY_INPUTS = ("obs", "state_slice")
@@ -24,68 +25,47 @@ KEY_INPUTS = ("obs", "state_slice")
 class Qatten(ValueDecompositionAlgorithm):
     """Multi-head attention mixing ``Q_tot = Σ_h w_h Σ_i λ_{h,i} Q_i + c(s)`` with ``w_h >= 0``.
 
-    Args:
-        qatten_key_input: ``"obs"`` (``e_i = o_t^i``) or ``"state_slice"`` (``e_i`` = the i-th
-            ``agent_own_state_size`` entries of the state).
-        agent_own_state_size: k for ``"state_slice"`` (an int; ``n·k`` must not exceed the state size).
-        n_attention_head, n_query_embedding_layer1, n_query_embedding_layer2, n_key_embedding_layer1,
-        n_head_embedding_layer1, n_head_embedding_layer2, n_constrant_value, type: the mixer's sizes
-            (the reference's key names; defaults 4, 64, 32, 32, 64, 4, 32, ``"weighted"``).
-        monotonic: ``|·|`` on the head weights (True); False is the ablation.
-        mixing_embed_dim, hypernet_embed: accepted for preset compatibility, unused by Qatten.
-        (others): see :class:`~baselines.common.value_based.ValueDecompositionAlgorithm`.
+    Options: the value-based ones and the attention mixer's below (the reference's key names;
+    ``depp options qatten``).
     """
 
     algo_name = "qatten"
     mixer = "qatten"
+    options = (
+        choice(
+            "qatten_key_input", "obs", "where each agent's key features come from: `obs` = its observation (any env); "
+            "`state_slice` = the i-th block of `agent_own_state_size` entries of the state (the SMAC layout)",
+            KEY_INPUTS, store=lambda v: v,
+        ),
+        Option(
+            "agent_own_state_size", None, "the block size for `state_slice`, an int (never inferred by building an env)", "int | None",
+            store=lambda v: v,
+        ),
+        integer("n_attention_head", 4, "attention heads"),
+        integer("n_query_embedding_layer1", 64, "width Q1 of the query network's hidden layer"),
+        integer("n_query_embedding_layer2", 32, "query size Q2"),
+        integer("n_key_embedding_layer1", 32, "key size; must equal the query size"),
+        integer("n_head_embedding_layer1", 64, "width of the head-weight network's hidden layer"),
+        integer("n_head_embedding_layer2", 4, "outputs of the head-weight network; must equal n_attention_head"),
+        integer("n_constrant_value", 32, "width C of the state-value network c(s) (the reference's spelling)"),
+        Option("type", "weighted", "head weighting; only `weighted` (the reference's default) is supported", "str"),
+        MONOTONIC.but(meaning="`|·|` on the head weights; False is the ablation"),
+        unused(MIXING_EMBED_DIM, "Qatten"),
+        unused(HYPERNET_EMBED, "Qatten"),
+    )  # fmt: skip
+    network_options = (
+        "n_attention_head", "n_query_embedding_layer1", "n_query_embedding_layer2", "n_key_embedding_layer1",
+        "n_head_embedding_layer1", "n_head_embedding_layer2", "n_constrant_value", "type", "monotonic",
+    )  # fmt: skip
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        qatten_key_input: str = "obs",
-        agent_own_state_size: int | None = None,
-        n_attention_head: int = 4,
-        n_query_embedding_layer1: int = 64,
-        n_query_embedding_layer2: int = 32,
-        n_key_embedding_layer1: int = 32,
-        n_head_embedding_layer1: int = 64,
-        n_head_embedding_layer2: int = 4,
-        n_constrant_value: int = 32,
-        type: str = "weighted",  # noqa: A002 - the reference's key name
-        monotonic: bool = True,
-        mixing_embed_dim: int = 32,
-        hypernet_embed: int = 64,
-        **kwargs: Any,
-    ) -> None:
-        if qatten_key_input not in KEY_INPUTS:
-            raise ValueError(f"Qatten: qatten_key_input must be one of {KEY_INPUTS}, got {qatten_key_input!r}")
-        if qatten_key_input == "state_slice" and (
-            isinstance(agent_own_state_size, bool) or not isinstance(agent_own_state_size, int) or agent_own_state_size < 1
-        ):
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        size = values["agent_own_state_size"]
+        if values["qatten_key_input"] == "state_slice" and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
             raise ValueError(
                 "Qatten: qatten_key_input='state_slice' needs agent_own_state_size as a positive int (the size of each agent's "
-                f"slice of the state), got {agent_own_state_size!r}; the library never instantiates an environment to derive it"
+                f"slice of the state), got {size!r}; the library never instantiates an environment to derive it"
             )
-        self.qatten_key_input = qatten_key_input
-        self.agent_own_state_size = agent_own_state_size
-        kwargs.setdefault(
-            "mixer_kwargs",
-            dict(
-                n_attention_head=n_attention_head,
-                n_query_embedding_layer1=n_query_embedding_layer1,
-                n_query_embedding_layer2=n_query_embedding_layer2,
-                n_key_embedding_layer1=n_key_embedding_layer1,
-                n_head_embedding_layer1=n_head_embedding_layer1,
-                n_head_embedding_layer2=n_head_embedding_layer2,
-                n_constrant_value=n_constrant_value,
-                type=type,
-                monotonic=monotonic,
-            ),
-        )
-        super().__init__(policy, env, learning_rate, **kwargs)
+        super()._apply_options(values)
 
     def _build_policy(self) -> None:
         if self.qatten_key_input == "obs":

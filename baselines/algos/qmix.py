@@ -8,38 +8,18 @@ E = 32 / Hh = 64 with ``abs`` weights (``monotonic=False`` is the ablation), tar
 
 from __future__ import annotations
 
-from typing import Any
-
+from baselines.common.options import HYPERNET_EMBED, MIXING_EMBED_DIM, MONOTONIC, POSITIVE
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 
 class QMIX(ValueDecompositionAlgorithm):
     """Monotonic value factorisation ``Q_tot = Mix(s, Q_1..Q_n)``, ``∂Q_tot/∂Q_i >= 0``.
 
-    Args:
-        mixing_embed_dim: E (32; 64 in ``qmix_large``).
-        hypernet_embed: Hh (64; 256 in ``qmix_large``).
-        monotonic: keep ``pos(W) = |W|`` on the mixing weights (True); False removes it (ablation).
-        positive: ``"abs"`` (default), ``"softplus"`` or ``"quadratic"``.
-        (others): see :class:`~baselines.common.value_based.ValueDecompositionAlgorithm`.
+    Options: the value-based ones and the mixer's below (``depp options qmix``); ``monotonic=False``
+    removes ``|W|`` from the mixing weights (the paper's ablation).
     """
 
     algo_name = "qmix"
     mixer = "qmix"
-
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        mixing_embed_dim: int = 32,
-        hypernet_embed: int = 64,
-        monotonic: bool = True,
-        positive: str = "abs",
-        **kwargs: Any,
-    ) -> None:
-        kwargs.setdefault(
-            "mixer_kwargs", dict(mixing_embed_dim=mixing_embed_dim, hypernet_embed=hypernet_embed, monotonic=monotonic, positive=positive)
-        )
-        super().__init__(policy, env, learning_rate, **kwargs)
+    options = (MIXING_EMBED_DIM, HYPERNET_EMBED, MONOTONIC, POSITIVE)
+    network_options = ("mixing_embed_dim", "hypernet_embed", "monotonic", "positive")

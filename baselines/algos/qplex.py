@@ -11,12 +11,11 @@ Device-agnostic: every tensor is created on the device of the batch (the referen
 
 from __future__ import annotations
 
-from typing import Any
-
 import torch
 import torch.nn.functional as F
 
 from baselines.common.exploration import masked_argmax
+from baselines.common.options import HYPERNET_EMBED, MIXING_EMBED_DIM, flag, integer, unused
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 
@@ -30,49 +29,26 @@ def masked_max(values: torch.Tensor, avail: torch.Tensor | None) -> torch.Tensor
 class QPLEX(ValueDecompositionAlgorithm):
     """Duplex-dueling factorisation ``Q_tot = Σ_i V'_i + Σ_i λ_i(s, u) A'_i`` with ``λ_i > 0``, ``A'_i <= 0`` (IGM).
 
-    Args:
-        hypernet_embed: Hh of the per-agent transformation (64).
-        num_kernel: attention kernels K (4; the original paper used 10).
-        adv_hypernet_layers, adv_hypernet_embed: 2, 64.
-        is_minus_one, weighted_head, is_adv_attention, is_stop_gradient: the reference's flags (all True).
-        mixing_embed_dim: accepted for preset compatibility, unused by QPLEX.
-        (others): see :class:`~baselines.common.value_based.ValueDecompositionAlgorithm`.
+    Options: the value-based ones and the mixer's below (the reference's key names; ``depp options qplex``).
     """
 
     algo_name = "qplex"
     mixer = "qplex"
-
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        hypernet_embed: int = 64,
-        num_kernel: int = 4,
-        adv_hypernet_layers: int = 2,
-        adv_hypernet_embed: int = 64,
-        is_minus_one: bool = True,
-        weighted_head: bool = True,
-        is_adv_attention: bool = True,
-        is_stop_gradient: bool = True,
-        mixing_embed_dim: int = 32,
-        **kwargs: Any,
-    ) -> None:
-        kwargs.setdefault(
-            "mixer_kwargs",
-            dict(
-                hypernet_embed=hypernet_embed,
-                num_kernel=num_kernel,
-                adv_hypernet_layers=adv_hypernet_layers,
-                adv_hypernet_embed=adv_hypernet_embed,
-                is_minus_one=is_minus_one,
-                weighted_head=weighted_head,
-                is_adv_attention=is_adv_attention,
-                is_stop_gradient=is_stop_gradient,
-            ),
-        )
-        super().__init__(policy, env, learning_rate, **kwargs)
+    options = (
+        HYPERNET_EMBED.but(meaning="width Hh of the per-agent transformation `w_i Q_i + v_i`"),
+        integer("num_kernel", 4, "attention kernels K (the original paper used 10)"),
+        integer("adv_hypernet_layers", 2, "depth of the attention extractors"),
+        integer("adv_hypernet_embed", 64, "width of the attention extractors"),
+        flag("is_minus_one", True, "the reference's flag; only True is implemented"),
+        flag("weighted_head", True, "the reference's flag; only True is implemented"),
+        flag("is_adv_attention", True, "the reference's flag; only True is implemented"),
+        flag("is_stop_gradient", True, "the reference's flag: False lets gradients flow through the advantages"),
+        unused(MIXING_EMBED_DIM, "QPLEX"),
+    )
+    network_options = (
+        "hypernet_embed", "num_kernel", "adv_hypernet_layers", "adv_hypernet_embed",
+        "is_minus_one", "weighted_head", "is_adv_attention", "is_stop_gradient",
+    )  # fmt: skip
 
     def _build_policy(self) -> None:
         self.mixer_kwargs["n_actions"] = self.n_actions

@@ -28,6 +28,7 @@ import torch
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.buffers import EpisodeBatch
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
+from baselines.common.options import CRITIC_HIDDEN_DIM, OFF_BATCH_SIZE, QMIXER, Option, flag, mapping, non_negative
 from depp_envs.core.batched import BatchedMultiAgentEnv
 
 #: the adaptive entropy coefficient with discrete actions when ``entropy_coef`` is not given
@@ -37,85 +38,44 @@ DISCRETE_ENTROPY_COEF = 0.03
 class RIIT(MultiAgentActorCriticAlgorithm):
     """Monotonic mixing critic ``Q_tot(s, π_1..π_n)``; actors maximise it end-to-end, plus adaptive entropy.
 
-    Args:
-        critic_lr: critic learning rate (1e-3).
-        buffer_size / batch_size: on-policy ring (128) and the latest episodes per on-stage (32).
-        off_buffer_size / off_batch_size: off-policy ring (5000) and its uniform batch (64).
-        td_lambda (``lambd``): λ of the on-policy critic targets (0.6).
-        entropy_coef: c of ``-c·H/sg(H)``; None (default): 0.03 with discrete actions, 0 with
-            continuous ones (whose deterministic actor has no entropy; non-zero is refused there).
-        action_reg: continuous actions: coefficient of ``mean(z²)`` on the actor's pre-tanh outputs (1e-3).
-        act_noise: continuous actions: exploration noise std over the half-width (0.1).
-        critic_hidden_dim: per-agent critic width (128).
-        mixing_embed_dim / hypernet_layers / hypernet_embed: the QMixer's (32 / 1 / 64).
-        monotonic: ``pos = |·|`` on the mixing weights (True); False is the paper's ablation.
-        riit_online: the ``riit_online`` variant (no off-policy stage).
-        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    Options: the actor-critic ones with RIIT's defaults, and the critic's below (``depp options riit``).
     """
 
     algo_name = "riit"
     critic = "riit"
     action_selector = "categorical"
+    options = (
+        mapping("optimizer_kwargs", "keyword arguments of the torch optimisers; None: `{'eps': 1e-7}` (the paper's Adam)"),
+        OFF_BATCH_SIZE,
+        Option(
+            "entropy_coef", None, "c of `-c·H/sg(H)`; None: 0.03 with discrete actions, 0 with continuous ones "
+            "(a deterministic actor; non-zero is refused there)", "float | None", store=float,
+        ),
+        non_negative("action_reg", 1e-3, "continuous actions: coefficient of `mean(z²)` on the actor's pre-tanh outputs"),
+        CRITIC_HIDDEN_DIM.but(meaning="width of the per-agent critic MLP"),
+        *QMIXER,
+        flag("riit_online", False, "the `riit_online` variant: no off-policy stage, target copy after every training call", keep=True),
+    )  # fmt: skip
+    option_defaults = {"buffer_size": 128, "batch_size": 32, "off_buffer_size": 5000, "hypernet_layers": 1}
+    network_options = (
+        "critic_hidden_dim", "obs_agent_id", "mixing_embed_dim", "hypernet_layers", "hypernet_embed", "monotonic", "positive",
+    )  # fmt: skip
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        critic_lr: float = 1e-3,
-        optimizer_kwargs: dict[str, Any] | None = None,
-        buffer_size: int = 128,
-        batch_size: int = 32,
-        off_buffer_size: int = 5000,
-        off_batch_size: int = 64,
-        td_lambda: float = 0.6,
-        entropy_coef: float | None = None,
-        action_reg: float = 1e-3,
-        critic_hidden_dim: int = 128,
-        mixing_embed_dim: int = 32,
-        hypernet_layers: int = 1,
-        hypernet_embed: int = 64,
-        monotonic: bool = True,
-        positive: str = "abs",
-        riit_online: bool = False,
-        **kwargs: Any,
-    ) -> None:
-        self.riit_online = bool(riit_online)
-        self.off_batch_size = int(off_batch_size)
-        self.monotonic = bool(monotonic)
-        if isinstance(action_reg, bool) or not isinstance(action_reg, (int, float)) or not action_reg >= 0.0:
-            raise ValueError(f"RIIT: action_reg must be a float >= 0, got {action_reg!r}")
-        self.action_reg = float(action_reg)
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        self.monotonic = bool(values["monotonic"])
+        entropy_coef = values["entropy_coef"]
         # None until an env says which: 0.03 (discrete) or 0 (continuous); see _check_env
         self._entropy_coef_arg = None if entropy_coef is None else float(entropy_coef)
-        if not self.riit_online and self.off_batch_size > off_buffer_size:
-            raise ValueError(f"RIIT: off_batch_size ({off_batch_size}) cannot exceed off_buffer_size ({off_buffer_size})")
-        kwargs.setdefault(
-            "critic_kwargs",
-            dict(
-                critic_hidden_dim=critic_hidden_dim,
-                obs_agent_id=kwargs.get("obs_agent_id", True),
-                mixing_embed_dim=mixing_embed_dim,
-                hypernet_layers=hypernet_layers,
-                hypernet_embed=hypernet_embed,
-                monotonic=monotonic,
-                positive=positive,
-            ),
-        )
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            critic_lr=critic_lr,
-            optimizer_kwargs={"eps": 1e-7} if optimizer_kwargs is None else optimizer_kwargs,
-            buffer_size=buffer_size,
-            batch_size=batch_size,
-            off_buffer_size=0 if self.riit_online else off_buffer_size,
-            td_lambda=td_lambda,
-            entropy_coef=DISCRETE_ENTROPY_COEF if entropy_coef is None else entropy_coef,
-            **kwargs,
-        )
+        values["entropy_coef"] = DISCRETE_ENTROPY_COEF if entropy_coef is None else entropy_coef
+        if values["riit_online"]:
+            values["off_buffer_size"] = 0
+        elif values["off_batch_size"] > values["off_buffer_size"]:
+            raise ValueError(
+                f"RIIT: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
+            )
+        if values["optimizer_kwargs"] is None:
+            values["optimizer_kwargs"] = {"eps": 1e-7}
+        super()._apply_options(values)
 
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:
         """Discrete or continuous actions; resolves ``entropy_coef`` for continuous ones (no entropy there)."""

@@ -15,6 +15,7 @@ import torch
 
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.exploration import categorical_entropy, masked_softmax
+from baselines.common.options import QMIXER, real
 from baselines.common.returns import td_lambda_targets
 from baselines.policies import MlpValueMixingActorPolicy, ValueMixingActorPolicy
 
@@ -22,70 +23,32 @@ from baselines.policies import MlpValueMixingActorPolicy, ValueMixingActorPolicy
 class VMIX(MultiAgentActorCriticAlgorithm):
     """Advantage actor-critic with the state value mixed monotonically: ``V_tot(s) = Mix(s, V_1..V_n)``.
 
-    Args:
-        vf_coef: weight of the value loss (0.1); ent_coef: fixed entropy coefficient (0.01).
-        td_lambda: λ of the returns on ``V_tot`` (0.8).
-        mixing_embed_dim / hypernet_embed / hypernet_layers: the value mixer's (32 / 64 / 2).
-        monotonic: ``pos = |·|`` (True); False is the paper's ablation.
-        exploration_steps / epsilon_start / epsilon_finish: the ε-mixing schedule (100k, 0.5, 0).
-        (others): see :class:`~baselines.common.actor_critic.MultiAgentActorCriticAlgorithm`.
+    Options: the actor-critic ones with VMIX's defaults (one optimiser at ``learning_rate``; the
+    fixed ``ent_coef`` in place of ``entropy_coef``), and the value mixer's below (``depp options vmix``).
     """
 
     algo_name = "vmix"
     critic = "vmix"
     action_selector = "epsilon_multinomial"
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingActorPolicy, "MlpPolicy": MlpValueMixingActorPolicy}
+    options = (
+        real("critic_lr", 1e-3, "accepted for preset compatibility; VMIX has one optimiser, at `learning_rate`", keep=True),
+        real("vf_coef", 0.1, "weight of the value loss", keep=True),
+        real("ent_coef", 0.01, "fixed entropy coefficient (in place of `entropy_coef`)", keep=True),
+        *QMIXER,
+    )
+    without_options = ("entropy_coef",)
+    option_defaults = {
+        "optimizer": "rmsprop", "buffer_size": 8, "batch_size": 8, "td_lambda": 0.8,
+        "exploration_steps": 100_000, "epsilon_start": 0.5, "epsilon_finish": 0.0,
+    }  # fmt: skip
+    network_options = ("mixing_embed_dim", "hypernet_embed", "hypernet_layers", "monotonic", "positive")
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        optimizer: str = "rmsprop",
-        buffer_size: int = 8,
-        batch_size: int = 8,
-        td_lambda: float = 0.8,
-        vf_coef: float = 0.1,
-        ent_coef: float = 0.01,
-        mixing_embed_dim: int = 32,
-        hypernet_embed: int = 64,
-        hypernet_layers: int = 2,
-        monotonic: bool = True,
-        positive: str = "abs",
-        exploration_steps: int = 100_000,
-        epsilon_start: float = 0.5,
-        epsilon_finish: float = 0.0,
-        **kwargs: Any,
-    ) -> None:
-        self.vf_coef = float(vf_coef)
-        self.ent_coef = float(ent_coef)
-        self.monotonic = bool(monotonic)
-        kwargs.setdefault(
-            "critic_kwargs",
-            dict(
-                mixing_embed_dim=mixing_embed_dim,
-                hypernet_embed=hypernet_embed,
-                hypernet_layers=hypernet_layers,
-                monotonic=monotonic,
-                positive=positive,
-            ),
-        )
-        kwargs.pop("critic_lr", None)  # one optimiser: the critic (mixer) learns at ``lr``
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            optimizer=optimizer,
-            buffer_size=buffer_size,
-            batch_size=batch_size,
-            td_lambda=td_lambda,
-            entropy_coef=ent_coef,
-            exploration_steps=exploration_steps,
-            epsilon_start=epsilon_start,
-            epsilon_finish=epsilon_finish,
-            **kwargs,
-        )
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        self.monotonic = bool(values["monotonic"])
+        self.entropy_coef = float(values["ent_coef"])
+        values["critic_lr"] = type(self).option_table["critic_lr"].default  # one optimiser: a given critic_lr is not read
+        super()._apply_options(values)
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer"], []

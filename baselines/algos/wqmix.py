@@ -26,6 +26,7 @@ from typing import Any, ClassVar
 
 import torch
 
+from baselines.common.options import QMIXER, Option, flag, integer, real
 from baselines.common.value_based import TDBatch, ValueDecompositionAlgorithm
 from baselines.policies import MlpWeightedQMIXPolicy, WeightedQMIXPolicy
 
@@ -69,76 +70,42 @@ class WQMIX(ValueDecompositionAlgorithm):
     """Weighted QMIX: a monotonic ``Q_tot`` pulled towards an unrestricted central ``Q̂*`` by a weighted loss.
 
     Use :class:`OWQMIX` or :class:`CWQMIX` (presets ``ow_qmix`` / ``cw_qmix``), or this class with ``weighting``.
-
-    Args:
-        weighting: ``"optimistic"`` (OW-QMIX) or ``"central"`` (CW-QMIX).
-        hysteretic_qmix: the reference's switch for the same choice (True = optimistic); when given it
-            must agree with ``weighting``.
-        w: α, the weight of the down-weighted transitions (0.1).
-        qmix_loss, central_loss: the two loss coefficients (1, 1).
-        mixing_embed_dim, hypernet_embed, hypernet_layers: QMixer sizes (32, 64, 2).
-        monotonic, positive: QMixer options (``abs``; False is an ablation).
-        central_rnn_hidden_dim: hidden size of the central agent (64; honoured, unlike the reference).
-        central_mixing_embed_dim, central_action_embed: central mixer width (256) and values per action (1).
-        central_mixer: ``"ff"`` only (the feed-forward central mixer of §4.6).
-        (others): see :class:`~baselines.common.value_based.ValueDecompositionAlgorithm`.
+    Options: the value-based ones, the weighting, the loss coefficients, the QMixer's and the
+    central networks' below (``depp options ow_qmix``).
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": WeightedQMIXPolicy, "MlpPolicy": MlpWeightedQMIXPolicy}
     mixer = "qmixer"
     #: the weighting fixed by a subclass (None: from the keyword)
     fixed_weighting: ClassVar[str | None] = None
+    options = (
+        Option(
+            "weighting", None, "`optimistic` (OW-QMIX) or `central` (CW-QMIX); None: the class's (`OWQMIX`, `CWQMIX`)",
+            "str | None", f"one of {WEIGHTINGS} or None", lambda v: v is None or v in WEIGHTINGS,
+        ),
+        flag("hysteretic_qmix", None, "the reference's switch for the weighting (True: optimistic); must agree with `weighting`"),
+        real("w", 0.1, "α, the weight of the down-weighted transitions", unit=True, keep=True, symbol="α"),
+        real("qmix_loss", 1.0, "coefficient of the weighted QMIX loss (no ½, as the reference)", keep=True),
+        real("central_loss", 1.0, "coefficient of the central loss (with ½)", keep=True),
+        *QMIXER,
+        integer("central_rnn_hidden_dim", 64, "hidden size of the central agent (honoured; the reference reads `rnn_hidden_dim`)"),
+        integer("central_mixing_embed_dim", 256, "width of the feed-forward central mixer"),
+        integer("central_action_embed", 1, "central values per action"),
+        Option(
+            "central_mixer", "ff", "the central mixer", "str", "'ff' (the feed-forward mixer of docs/reference/algorithms.md §4.6, "
+            "the only one implemented)", lambda v: v == "ff",
+        ),
+    )  # fmt: skip
+    network_options = ("mixing_embed_dim", "hypernet_embed", "hypernet_layers", "monotonic", "positive")
+    #: the options that go to the policy (its central networks)
+    central_options = ("central_rnn_hidden_dim", "central_mixing_embed_dim", "central_action_embed")
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        weighting: str | None = None,
-        hysteretic_qmix: bool | None = None,
-        w: float = 0.1,
-        qmix_loss: float = 1.0,
-        central_loss: float = 1.0,
-        mixing_embed_dim: int = 32,
-        hypernet_embed: int = 64,
-        hypernet_layers: int = 2,
-        monotonic: bool = True,
-        positive: str = "abs",
-        central_rnn_hidden_dim: int = 64,
-        central_mixing_embed_dim: int = 256,
-        central_action_embed: int = 1,
-        central_mixer: str = "ff",
-        **kwargs: Any,
-    ) -> None:
-        name = type(self).__name__
-        weighting = self._resolve_weighting(name, weighting, hysteretic_qmix)
-        if not 0.0 <= float(w) <= 1.0:
-            raise ValueError(f"{name}: w (α) must be in [0, 1], got {w}")
-        if central_mixer != "ff":
-            raise ValueError(f"{name}: only central_mixer='ff' (docs/reference/algorithms.md §4.6) is implemented, got {central_mixer!r}")
-        self.weighting = weighting
-        self.w = float(w)
-        self.qmix_loss = float(qmix_loss)
-        self.central_loss = float(central_loss)
-        kwargs.setdefault(
-            "mixer_kwargs",
-            dict(
-                mixing_embed_dim=mixing_embed_dim,
-                hypernet_embed=hypernet_embed,
-                hypernet_layers=hypernet_layers,
-                monotonic=monotonic,
-                positive=positive,
-            ),
-        )
-        central = dict(
-            central_rnn_hidden_dim=central_rnn_hidden_dim,
-            central_mixing_embed_dim=central_mixing_embed_dim,
-            central_action_embed=central_action_embed,
-        )
-        kwargs["policy_kwargs"] = {**central, **(kwargs.get("policy_kwargs") or {})}
-        super().__init__(policy, env, learning_rate, **kwargs)
-        self.algo_name = "ow_qmix" if weighting == "optimistic" else "cw_qmix"  # saved: `depp eval` and load find the class
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        self.weighting = self._resolve_weighting(type(self).__name__, values["weighting"], values["hysteretic_qmix"])
+        central = {name: values[name] for name in self.central_options}
+        values["policy_kwargs"] = {**central, **(values["policy_kwargs"] or {})}
+        self.algo_name = "ow_qmix" if self.weighting == "optimistic" else "cw_qmix"  # saved: `depp eval` and load find the class
+        super()._apply_options(values)
 
     @classmethod
     def _resolve_weighting(cls, name: str, weighting: str | None, hysteretic_qmix: bool | None) -> str:

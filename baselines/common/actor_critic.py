@@ -19,103 +19,35 @@ import torch
 from baselines.common.base import MultiAgentAlgorithm
 from baselines.common.buffers import EpisodeBatch, MultiAgentEpisodeBuffer, OnPolicyEpisodeBuffer
 from baselines.common.exploration import EpsilonSchedule
+from baselines.common.options import ACTOR_CRITIC, ACTOR_CRITIC_DEFAULTS, AGENT
 from baselines.common.returns import td_lambda_targets
 from baselines.common.rollout import EpisodeCollector
-from baselines.common.value_based import PASSED_ON, resolve_aliases
 from baselines.policies import ActorCriticMixingPolicy, MlpActorCriticMixingPolicy
 from depp_envs.core.batched import BatchedMultiAgentEnv
-
-#: reference key names of the policy-based presets, beyond the value-based ones
-AC_ALIASES: dict[str, str] = {"lambd": "td_lambda"}
 
 
 class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
     """Base of the actor-critic algorithms (stochastic decentralised actors + centralised critic).
 
-    Keywords:
-        optimizer: ``"adam"`` or ``"rmsprop"`` for actor and critic; ``optimizer_kwargs`` for both.
-        learning_rate (``lr``): actor learning rate; critic_lr: critic learning rate (constant).
-        td_lambda (``lambd``): λ of the critic's TD(λ) targets.
-        entropy_coef: coefficient of the (adaptive) entropy term.
-        buffer_size / batch_size: on-policy buffer and batch, in episodes.
-        off_buffer_size: capacity of the off-policy replay ring (0: none).
-        hidden_size (``rnn_hidden_dim``), obs_last_action, obs_agent_id, use_layer_norm,
-            use_orthogonal, gain: actor options (docs/reference/algorithms.md §2).
-        exploration_steps / epsilon_start / epsilon_finish: ε schedule of the ε-mixed behaviour
-            (used with ``action_selector="epsilon_multinomial"``).
-        act_noise: continuous actions only: Gaussian exploration noise std, as a fraction of the
-            action Box's half-width (0.1, FACMAC's); the noisy action is clamped to the bounds.
-        buffer_dtype: storage dtype of the buffers.
-        critic_kwargs: the critic's keyword arguments.
-        (others): see :class:`~baselines.common.base.MultiAgentAlgorithm`.
+    Options: :data:`~baselines.common.options.COMMON`, :data:`~baselines.common.options.AGENT` and
+    :data:`~baselines.common.options.ACTOR_CRITIC` (``depp options actor-critic`` lists them):
+    ``learning_rate`` is the actor's, ``critic_lr`` the critic's; ε-mixing is off unless an
+    algorithm sets it. A subclass adds its critic's options and names them in ``network_options``:
+    they become ``critic_kwargs`` unless that is given.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ActorCriticMixingPolicy, "MlpPolicy": MlpActorCriticMixingPolicy}
+    options = (*AGENT, *ACTOR_CRITIC)
+    option_defaults = ACTOR_CRITIC_DEFAULTS
+    network_kwargs = "critic_kwargs"
     #: critic name in ``baselines.networks.critics.CRITICS``
     critic: ClassVar[str] = "riit"
     #: behaviour policy (``ActorCriticMixingPolicy.action_selector``)
     action_selector: ClassVar[str] = "categorical"
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        optimizer: str = "adam",
-        optimizer_kwargs: dict[str, Any] | None = None,
-        critic_lr: float = 1e-3,
-        td_lambda: float = 0.6,
-        entropy_coef: float = 0.0,
-        off_buffer_size: int = 0,
-        hidden_size: int = 64,
-        obs_last_action: bool = True,
-        obs_agent_id: bool = True,
-        use_layer_norm: bool = False,
-        use_orthogonal: bool = False,
-        gain: float = 0.01,
-        exploration_steps: int = 100_000,
-        epsilon_start: float = 0.0,
-        epsilon_finish: float = 0.0,
-        act_noise: float = 0.1,
-        buffer_dtype: str = "auto",
-        critic_kwargs: dict[str, Any] | None = None,
-        _init_setup_model: bool = True,
-        **kwargs: Any,
-    ) -> None:
-        base_keys = PASSED_ON | {"hidden_size", "exploration_steps", "td_lambda"}
-        kwargs = {AC_ALIASES.get(k, k): v for k, v in kwargs.items()}
-        kwargs = resolve_aliases(type(self).__name__, kwargs, base_keys, type(self))
-        learning_rate = kwargs.pop("learning_rate", learning_rate)
-        hidden_size = kwargs.pop("hidden_size", hidden_size)
-        exploration_steps = kwargs.pop("exploration_steps", exploration_steps)
-        td_lambda = kwargs.pop("td_lambda", td_lambda)
-        if isinstance(off_buffer_size, bool) or int(off_buffer_size) < 0:
-            raise ValueError(f"{type(self).__name__}: off_buffer_size must be an int >= 0, got {off_buffer_size!r}")
-        self._set_agent_options(
-            optimizer=optimizer,
-            optimizer_kwargs=optimizer_kwargs,
-            td_lambda=td_lambda,
-            hidden_size=hidden_size,
-            exploration_steps=exploration_steps,
-            epsilon_start=epsilon_start,
-            epsilon_finish=epsilon_finish,
-            obs_last_action=obs_last_action,
-            obs_agent_id=obs_agent_id,
-            use_layer_norm=use_layer_norm,
-            use_orthogonal=use_orthogonal,
-            gain=gain,
-            buffer_dtype=buffer_dtype,
-        )
-        self.critic_lr = float(critic_lr)
-        self.entropy_coef = float(entropy_coef)
-        self.off_buffer_size = int(off_buffer_size)
-        if isinstance(act_noise, bool) or not isinstance(act_noise, (int, float)) or not act_noise >= 0.0:
-            raise ValueError(f"{type(self).__name__}: act_noise must be a float >= 0, got {act_noise!r}")
-        self.act_noise = float(act_noise)
-        self.critic_kwargs = dict(critic_kwargs or {})
+    def _apply_options(self, values: dict[str, Any]) -> None:
         self.off_buffer: MultiAgentEpisodeBuffer | None = None
-        super().__init__(policy, env, learning_rate, _init_setup_model=_init_setup_model, **kwargs)
+        super()._apply_options(values)
 
     # ------------------------------------------------------------------------------ setup
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:

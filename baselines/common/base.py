@@ -27,6 +27,7 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import safe_mean
 
 from baselines.common.adapters import to_batched
+from baselines.common.options import COMMON, Option, OptionTable
 from depp_envs.core.batched import BatchedMultiAgentEnv
 from depp_envs.core.gym_adapter import joint_spaces
 
@@ -53,6 +54,10 @@ def model_description(model: Any) -> dict[str, Any]:
     }
 
 
+#: the default of the positional keywords: the option table's default applies
+_UNSET: Any = object()
+
+
 class NonFiniteLossError(FloatingPointError):
     """Raised when a loss or gradient norm is NaN or infinite; parameters are left as they were."""
 
@@ -75,100 +80,78 @@ def make_env(env: Any, n_envs: int = 1, env_kwargs: dict[str, Any] | None = None
 class MultiAgentAlgorithm(BaseAlgorithm):
     """Abstract base of the cooperative MARL algorithms (SB3 ``BaseAlgorithm`` subclass).
 
-    Args:
-        policy: policy class or alias (``"RnnPolicy"`` default, ``"MlpPolicy"``).
-        env: a ``BatchedMultiAgentEnv``, a registered id, a PettingZoo ParallelEnv / factory, or None
-            (build later with ``set_env``, or load for ``predict`` only).
-        learning_rate: float or SB3 schedule over progress 1 -> 0.
-        n_envs: episodes collected per iteration (the paper's "rollout processes", ``batch_size_run``);
-            also the number of copies when ``env`` is an id.
-        buffer_size, batch_size: replay buffer capacity and training batch, in episodes.
-        gamma: discount.
-        target_update_interval: episodes between hard target copies.
-        grad_norm_clip: global L2 gradient clip.
-        updates_per_iteration: gradient steps per collection iteration (1 = pymarl2).
-        t_max, test_nepisode, test_interval: run settings of the presets (used by ``depp train``).
-        env_kwargs: keyword arguments when ``env`` is a registered id.
-        policy_kwargs, stats_window_size, tensorboard_log, verbose, seed, device: as in SB3.
+    The constructor's keywords are the class's options (:attr:`option_table`, built from
+    :data:`baselines.common.options.COMMON` and what each subclass adds; ``depp options ALGO``
+    lists them with defaults and meanings). ``env`` is a ``BatchedMultiAgentEnv``, a registered id,
+    a PettingZoo ParallelEnv / factory, or None (build later with ``set_env``, or load for
+    ``predict`` only). A subclass declares ``options`` (the ones it adds), ``option_defaults`` (the
+    defaults it changes) and ``without_options`` (inherited ones it does not take), and reads its
+    values in :meth:`_apply_options`.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {}
     #: the algorithm's preset name (``from_preset`` checks presets against it)
     algo_name: ClassVar[str] = ""
+    #: the options this class adds (a redefined one replaces the inherited definition)
+    options: ClassVar[tuple[Option, ...]] = COMMON
+    #: the inherited options whose default this class changes
+    option_defaults: ClassVar[dict[str, Any]] = {}
+    #: inherited options this class does not accept
+    without_options: ClassVar[tuple[str, ...]] = ()
+    #: every option of the class with its defaults (derived from the three above)
+    option_table: ClassVar[OptionTable]
+    #: the keyword the network options are gathered into when it is None (``mixer_kwargs``, ``critic_kwargs``)
+    network_kwargs: ClassVar[str] = ""
+    #: the options gathered into ``network_kwargs``
+    network_options: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.option_table = OptionTable.of(cls)
+        # a subclass with its own __init__ keeps the signature Python reads from it
+        cls.__signature__ = None if "__init__" in cls.__dict__ else cls.option_table.signature()
 
     def __init__(
         self,
-        policy: str | type = "RnnPolicy",
+        policy: str | type | Any = _UNSET,
         env: Any = None,
-        learning_rate: float | Any = 1e-3,
+        learning_rate: float | Any = _UNSET,
         *,
-        n_envs: int = 8,
-        buffer_size: int = 5000,
-        batch_size: int = 128,
-        gamma: float = 0.99,
-        target_update_interval: int = 200,
-        grad_norm_clip: float = 10.0,
-        updates_per_iteration: int = 1,
-        t_max: int = 10_050_000,
-        test_nepisode: int = 20,
-        test_interval: int = 2000,
-        test_greedy: bool = True,
-        env_kwargs: dict[str, Any] | None = None,
-        policy_kwargs: dict[str, Any] | None = None,
-        stats_window_size: int = 100,
-        tensorboard_log: str | None = None,
-        verbose: int = 0,
-        seed: int | None = None,
-        device: torch.device | str = "auto",
         _init_setup_model: bool = True,
+        **kwargs: Any,
     ) -> None:
-        if not callable(learning_rate):
-            from depp_envs.core.checks import is_real
-
-            if not is_real(learning_rate) or not float(learning_rate) > 0:  # NaN fails > 0 too
-                raise ValueError(f"learning_rate must be a positive number or a schedule, got {learning_rate!r}")
-            learning_rate = float(learning_rate)
+        if policy is not _UNSET:
+            kwargs["policy"] = policy
+        if learning_rate is not _UNSET:
+            kwargs["learning_rate"] = learning_rate
+        table = type(self).option_table
+        values = table.resolve(kwargs, type(self).__name__)
+        self.algo_name = type(self).algo_name  # saved in ``data``: load checks it
+        self._apply_options(values)
+        rate = values["learning_rate"]
         super().__init__(
-            policy,
+            values["policy"],
             env=None,
-            learning_rate=learning_rate,
-            policy_kwargs=policy_kwargs,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=device,
+            learning_rate=rate if callable(rate) else float(rate),
+            policy_kwargs=values["policy_kwargs"],
+            stats_window_size=values["stats_window_size"],
+            tensorboard_log=values["tensorboard_log"],
+            verbose=values["verbose"],
+            device=values["device"],
             support_multi_env=True,
             monitor_wrapper=False,
-            seed=seed,
+            seed=values["seed"],
         )
-        for name, value, low in (
-            ("n_envs", n_envs, 1),
-            ("buffer_size", buffer_size, 1),
-            ("batch_size", batch_size, 1),
-            ("updates_per_iteration", updates_per_iteration, 0),
-        ):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"{type(self).__name__}: {name} must be an int >= {low}, got {value!r}")
-        if batch_size > buffer_size:
-            raise ValueError(f"{type(self).__name__}: batch_size ({batch_size}) cannot exceed buffer_size ({buffer_size})")
-        if not 0.0 <= gamma <= 1.0:
-            raise ValueError(f"{type(self).__name__}: gamma must be in [0, 1], got {gamma}")
-        self.algo_name = type(self).algo_name  # saved in ``data``: load checks it
+        if values["batch_size"] > values["buffer_size"]:
+            raise ValueError(
+                f"{type(self).__name__}: batch_size ({values['batch_size']}) cannot exceed buffer_size ({values['buffer_size']})"
+            )
         if not hasattr(self, "observation_space"):
             self.observation_space = None  # type: ignore[assignment]
             self.action_space = None  # type: ignore[assignment]
-        self.n_envs = int(n_envs)
-        self.buffer_size = int(buffer_size)
-        self.batch_size = int(batch_size)
-        self.gamma = float(gamma)
-        self.target_update_interval = int(target_update_interval)
-        self.grad_norm_clip = float(grad_norm_clip)
-        self.updates_per_iteration = int(updates_per_iteration)
-        self.t_max = int(t_max)
-        self.test_nepisode = int(test_nepisode)
-        self.test_interval = int(test_interval)
-        self.test_greedy = bool(test_greedy)
-        self.env_kwargs = dict(env_kwargs or {})
+        for option in table:
+            if option.store is not None:
+                setattr(self, option.attribute or option.name, option.store(values[option.name]))
         # env metadata as plain attributes, saved in ``data`` so that ``load`` rebuilds without an env
         self.n_agents: int | None = None
         self.obs_dim: int | None = None
@@ -189,47 +172,16 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    def _set_agent_options(
-        self,
-        *,
-        optimizer: str,
-        optimizer_kwargs: dict[str, Any] | None,
-        td_lambda: float,
-        hidden_size: int,
-        exploration_steps: int,
-        epsilon_start: float,
-        epsilon_finish: float,
-        obs_last_action: bool,
-        obs_agent_id: bool,
-        use_layer_norm: bool,
-        use_orthogonal: bool,
-        gain: float,
-        buffer_dtype: str,
-    ) -> None:
-        """Check and keep the options that every agent-based algorithm has (value-based and
-        actor-critic alike; their defaults are the subclasses' constructors')."""
-        from baselines.common.buffers import BUFFER_DTYPES
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        """Read the resolved option values (all of them, defaults filled) before the attributes are set.
 
-        name = type(self).__name__
-        if not 0.0 <= float(td_lambda) <= 1.0:
-            raise ValueError(f"{name}: td_lambda must be in [0, 1], got {td_lambda}")
-        if buffer_dtype not in BUFFER_DTYPES:
-            raise ValueError(f"{name}: buffer_dtype must be one of {BUFFER_DTYPES}, got {buffer_dtype!r}")
-        self.optimizer_name = str(optimizer).lower()
-        if self.optimizer_name not in ("adam", "rmsprop"):
-            raise ValueError(f"{name}: optimizer must be 'adam' or 'rmsprop', got {optimizer!r}")
-        self.optimizer_kwargs = dict(optimizer_kwargs or {})
-        self.td_lambda = float(td_lambda)
-        self.hidden_size = int(hidden_size)
-        self.exploration_steps = int(exploration_steps)
-        self.epsilon_start = float(epsilon_start)
-        self.epsilon_finish = float(epsilon_finish)
-        self.obs_last_action = bool(obs_last_action)
-        self.obs_agent_id = bool(obs_agent_id)
-        self.use_layer_norm = bool(use_layer_norm)
-        self.use_orthogonal = bool(use_orthogonal)
-        self.gain = float(gain)
-        self.buffer_dtype = buffer_dtype
+        A subclass checks what spans several options, keeps derived attributes, may rewrite values
+        (the stored attributes are taken from ``values`` afterwards), then calls ``super()``. Here:
+        the network options are gathered into ``network_kwargs`` when that is None.
+        """
+        key = type(self).network_kwargs
+        if key and values[key] is None:
+            values[key] = {name: values[name] for name in type(self).network_options}
 
     # ------------------------------------------------------------------------------ env handling
     @staticmethod
@@ -624,16 +576,13 @@ class MultiAgentAlgorithm(BaseAlgorithm):
                 f"preset {name!r} is for {preset['algo']!r}, not {cls.algo_name!r}; "
                 f"use baselines.algos.make_algo({name!r}, ...) or the matching class"
             )
-        from baselines.common.actor_critic import AC_ALIASES
-        from baselines.common.value_based import REFERENCE_ALIASES
-
-        aliases = {**REFERENCE_ALIASES, **AC_ALIASES}
-
-        def canonical(key: str) -> str:
-            return aliases.get(key, key)
-
+        canonical = cls.option_table.canonical
         # an override replaces the preset's entry whichever spelling either uses (lr / learning_rate, ...)
         overridden = {canonical(k) for k in overrides}
         params = {k: v for k, v in preset["params"].items() if canonical(k) not in overridden}
         params.update(overrides)
         return cls(env=env, **params)
+
+
+MultiAgentAlgorithm.option_table = OptionTable.of(MultiAgentAlgorithm)
+MultiAgentAlgorithm.__signature__ = MultiAgentAlgorithm.option_table.signature()

@@ -1,6 +1,6 @@
 """``ValueDecompositionAlgorithm``: what IQL, VDN, QMIX, Qatten, QPLEX and WQMIX share.
 
-It holds the value-based trick keywords with the paper's defaults (docs/reference/algorithms.md §7.1), builds
+Its options are :data:`baselines.common.options.VALUE_BASED` with the paper's defaults (docs/reference/algorithms.md §7.1); it builds
 the :class:`~baselines.policies.ValueMixingPolicy`, the episode replay buffer, the ε schedule
 and the collector, and runs the cadence of docs/reference/algorithms.md §6: one training call per iteration
 of ``n_envs`` episodes once the buffer holds ``batch_size`` episodes, and a hard target copy
@@ -23,62 +23,11 @@ import torch
 from baselines.common.base import MultiAgentAlgorithm
 from baselines.common.buffers import EpisodeBatch, MultiAgentEpisodeBuffer
 from baselines.common.exploration import EpsilonSchedule, masked_argmax
+from baselines.common.options import AGENT, VALUE_BASED
 from baselines.common.returns import td_lambda_targets
 from baselines.common.rollout import EpisodeCollector
 from baselines.policies import MlpValueMixingPolicy, ValueMixingPolicy
 from depp_envs.core.batched import BatchedMultiAgentEnv
-
-#: pymarl2 / preset key names accepted as constructor keywords, mapped to ours
-REFERENCE_ALIASES: dict[str, str] = {
-    "lr": "learning_rate",
-    "batch_size_run": "n_envs",
-    "rnn_hidden_dim": "hidden_size",
-    "epsilon_anneal_time": "exploration_steps",
-}
-
-#: preset keys accepted and stored for fidelity but without effect here (values checked)
-_INERT_KEYS = {"per_alpha": 0.6, "per_beta": 0.4, "weight_decay": 0.0}
-
-
-def constructor_keywords(cls: type) -> set[str]:
-    """Every keyword a class's constructor names, along its bases (``self``, ``**kwargs`` and private ones left out)."""
-    import inspect
-
-    names: set[str] = set()
-    for klass in cls.__mro__:
-        init = klass.__dict__.get("__init__")
-        if init is None:
-            continue
-        for param in inspect.signature(init).parameters.values():
-            if param.kind in (param.POSITIONAL_OR_KEYWORD, param.KEYWORD_ONLY) and param.name != "self" and not param.name.startswith("_"):
-                names.add(param.name)
-    return names
-
-
-#: the keywords the algorithms pass on to :class:`~baselines.common.base.MultiAgentAlgorithm` through ``**kwargs``
-PASSED_ON = frozenset(constructor_keywords(MultiAgentAlgorithm) - {"policy", "env"})
-
-
-def resolve_aliases(cls_name: str, kwargs: dict[str, Any], allowed: set[str], cls: type | None = None) -> dict[str, Any]:
-    """Map reference key names to ours and refuse unknown keywords with the list of valid ones.
-
-    ``allowed``: the keywords taken through ``**kwargs``; with ``cls``, the message lists the
-    constructor's named keywords too (the complete set), and suggests the closest ones.
-    """
-    import difflib
-
-    out: dict[str, Any] = {}
-    for key, value in kwargs.items():
-        name = REFERENCE_ALIASES.get(key, key)
-        if name not in allowed:
-            every = sorted(allowed | set(REFERENCE_ALIASES) | (constructor_keywords(cls) if cls is not None else set()))
-            close = difflib.get_close_matches(key, every, n=3, cutoff=0.6)
-            hint = f"; did you mean {' or '.join(close)}?" if close else ""
-            raise TypeError(f"{cls_name}: unknown keyword {key!r}{hint} (valid keywords: {', '.join(every)})")
-        if name in out:
-            raise TypeError(f"{cls_name}: {key!r} given twice (as {name!r} and an alias)")
-        out[name] = value
-    return out
 
 
 @dataclass
@@ -110,90 +59,30 @@ class TDBatch:
 class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
     """Base of the value-decomposition algorithms (ε-greedy agents + mixer + TD(λ) targets).
 
-    Keywords (paper defaults = the ``qmix`` preset):
-        optimizer: ``"adam"`` (default) or ``"rmsprop"``; ``optimizer_kwargs`` for its constructor.
-        learning_rate (``lr``): 1e-3.
-        td_lambda: 0.6 (0 gives one-step targets).
-        buffer_size / batch_size: 5000 / 128 episodes.
-        n_envs (``batch_size_run``): 8 episodes per iteration.
-        hidden_size (``rnn_hidden_dim``): 64.
-        exploration_steps (``epsilon_anneal_time``): 100,000 env steps for ε from ``epsilon_start`` 1.0
-            to ``epsilon_finish`` 0.05.
-        target_update_interval: 200 episodes; grad_norm_clip: 10; gamma: 0.99.
-        double_q: True (online argmax over available actions, target evaluation).
-        obs_last_action / obs_agent_id: True / True.
-        use_layer_norm / use_orthogonal / gain: False / False / 0.01 (agent options).
-        buffer_dtype: ``"auto"`` (float16 storage when lossless bounds allow), ``"float32"``, ``"float16"``, ``"uint8"``.
-        use_per: prioritised replay is not implemented; only False is accepted (every preset keeps it off).
-        q_lambda: refused when True (the reference's defective path, docs/reference/algorithms.md §3 / §11.6).
+    Options: :data:`~baselines.common.options.COMMON`, :data:`~baselines.common.options.AGENT` and
+    :data:`~baselines.common.options.VALUE_BASED` (the paper's defaults, the ``qmix`` preset);
+    ``depp options value-based`` lists them. A subclass adds its mixer's options and names them in
+    ``network_options``: they become ``mixer_kwargs`` unless that is given.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingPolicy, "MlpPolicy": MlpValueMixingPolicy}
+    options = (*AGENT, *VALUE_BASED)
+    network_kwargs = "mixer_kwargs"
     #: mixer name in ``baselines.networks.mixers.MIXERS`` (None: independent learners)
     mixer: ClassVar[str | None] = None
 
-    def __init__(
-        self,
-        policy: str | type = "RnnPolicy",
-        env: Any = None,
-        learning_rate: float | Any = 1e-3,
-        *,
-        optimizer: str = "adam",
-        optimizer_kwargs: dict[str, Any] | None = None,
-        td_lambda: float = 0.6,
-        hidden_size: int = 64,
-        exploration_steps: int = 100_000,
-        epsilon_start: float = 1.0,
-        epsilon_finish: float = 0.05,
-        double_q: bool = True,
-        obs_last_action: bool = True,
-        obs_agent_id: bool = True,
-        use_layer_norm: bool = False,
-        use_orthogonal: bool = False,
-        gain: float = 0.01,
-        buffer_dtype: str = "auto",
-        use_per: bool = False,
-        q_lambda: bool = False,
-        mixer_kwargs: dict[str, Any] | None = None,
-        _init_setup_model: bool = True,
-        **kwargs: Any,
-    ) -> None:
-        base_keys = PASSED_ON | {"hidden_size", "exploration_steps", *_INERT_KEYS}
-        kwargs = resolve_aliases(type(self).__name__, kwargs, base_keys, type(self))
-        learning_rate = kwargs.pop("learning_rate", learning_rate)
-        hidden_size = kwargs.pop("hidden_size", hidden_size)
-        exploration_steps = kwargs.pop("exploration_steps", exploration_steps)
-        for key, expected in _INERT_KEYS.items():
-            value = kwargs.pop(key, expected)
-            if key == "weight_decay" and value:
-                optimizer_kwargs = {**(optimizer_kwargs or {}), "weight_decay": float(value)}
-        if q_lambda:
+    def _apply_options(self, values: dict[str, Any]) -> None:
+        name = type(self).__name__
+        if values["q_lambda"]:
             raise ValueError(
-                f"{type(self).__name__}: q_lambda=True is the reference's defective target "
+                f"{name}: q_lambda=True is the reference's defective target "
                 "(docs/reference/algorithms.md §3, §11.6) and is not offered; td_lambda gives TD(λ) = Peng's Q(λ)"
             )
-        if use_per:
-            raise NotImplementedError(
-                f"{type(self).__name__}: prioritised replay (use_per=True) is not implemented; every preset keeps it off"
-            )
-        self._set_agent_options(
-            optimizer=optimizer,
-            optimizer_kwargs=optimizer_kwargs,
-            td_lambda=td_lambda,
-            hidden_size=hidden_size,
-            exploration_steps=exploration_steps,
-            epsilon_start=epsilon_start,
-            epsilon_finish=epsilon_finish,
-            obs_last_action=obs_last_action,
-            obs_agent_id=obs_agent_id,
-            use_layer_norm=use_layer_norm,
-            use_orthogonal=use_orthogonal,
-            gain=gain,
-            buffer_dtype=buffer_dtype,
-        )
-        self.double_q = bool(double_q)
-        self.mixer_kwargs = dict(mixer_kwargs or {})
-        super().__init__(policy, env, learning_rate, _init_setup_model=_init_setup_model, **kwargs)
+        if values["use_per"]:
+            raise NotImplementedError(f"{name}: prioritised replay (use_per=True) is not implemented; every preset keeps it off")
+        if values["weight_decay"]:
+            values["optimizer_kwargs"] = {**(values["optimizer_kwargs"] or {}), "weight_decay": float(values["weight_decay"])}
+        super()._apply_options(values)
 
     # ------------------------------------------------------------------------------ setup
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:

@@ -1,7 +1,9 @@
 """YAML presets (docs/reference/algorithms.md §7), loadable by name: ``load_preset("qmix")``.
 
 A preset file holds ``algo`` (the algorithm name), an optional ``base`` preset it extends, a
-``description`` and ``params`` (constructor keywords, in the reference's key names).
+``description`` and ``params`` (constructor keywords, in the reference's key names). Loading checks
+the params against the algorithm's options (baselines/common/options.py): an unknown key or a value
+an option's check refuses is a ValueError naming the preset.
 """
 
 from __future__ import annotations
@@ -49,4 +51,15 @@ def load_preset(name: str) -> dict[str, Any]:
     for raw in reversed(chain):
         params.update(raw.get("params") or {})
         algo = raw.get("algo", algo)
+    check_params(name, algo, params)
     return {"name": name, "algo": algo, "description": chain[0].get("description", ""), "params": params}
+
+
+def check_params(name: str, algo: Any, params: dict[str, Any]) -> None:
+    """Refuse a preset whose algorithm is unknown or whose params its options do not accept (names and values)."""
+    from baselines.algos import algo_class
+
+    try:
+        algo_class(str(algo)).option_table.resolve(params, owner=f"preset {name!r} ({algo})")
+    except (TypeError, ValueError) as error:
+        raise ValueError(str(error) if str(error).startswith("preset") else f"preset {name!r}: {error}") from error

@@ -51,16 +51,15 @@ CONFIG_KEYS = ("algo", "preset", "env", "env_kwargs", "seed", "total_timesteps",
 #: checkpoints a trial keeps by default (the newest ones; the best model is kept apart)
 DEFAULT_KEEP_CHECKPOINTS = 5
 
-#: MultiAgentAlgorithm's run-setting defaults, used when a preset leaves them out
-_RUN_DEFAULTS = {"t_max": 10_050_000, "test_nepisode": 20, "test_interval": 2000}
-
 
 def canonical_key(name: str) -> str:
-    """The constructor keyword a preset key stands for (``lr`` -> ``learning_rate``, ``lambd`` -> ``td_lambda``)."""
-    from baselines.common.actor_critic import AC_ALIASES
-    from baselines.common.value_based import REFERENCE_ALIASES
+    """The option a preset key stands for in the algorithms' definitions (``lr`` -> ``learning_rate``, ``lambd`` -> ``td_lambda``)."""
+    from baselines.algos import ALGOS
 
-    return {**REFERENCE_ALIASES, **AC_ALIASES}.get(name, name)
+    for cls in ALGOS.values():
+        if name in cls.option_table.aliases:
+            return cls.option_table.canonical(name)
+    return name
 
 
 def merge_params(preset_params: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
@@ -78,7 +77,9 @@ def _param(params: dict[str, Any], name: str) -> Any:
     for key, value in params.items():
         if canonical_key(key) == canonical_key(name):
             return value
-    return _RUN_DEFAULTS.get(name)
+    from baselines.common.base import MultiAgentAlgorithm
+
+    return MultiAgentAlgorithm.option_table[name].default  # the run settings' defaults where a preset leaves them out
 
 
 def _json_normal(value: Any) -> Any:
