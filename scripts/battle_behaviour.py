@@ -179,9 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_trace:
         trace(args.map, args.policy, args.trace_seed, collide)
     stats = statistics(args.map, args.policy, args.episodes, enemy_collision=collide)
-    print(
-        f"{args.map}, {args.policy}: won {stats['wins']} of {stats['battles']} battles, mean length {stats['mean_length']:.1f} steps"
-    )
+    print(f"{args.map}, {args.policy}: won {stats['wins']} of {stats['battles']} battles, mean length {stats['mean_length']:.1f} steps")
     print(f"  agents' steps: attack {stats['agent_attack']:.2f}, move {stats['agent_move']:.2f}, stop {stats['agent_stop']:.2f}")
     print(
         f"  enemies' steps: firing in reach {stats['enemy_in_reach']:.2f}, chasing {stats['enemy_chasing']:.2f}, "
