@@ -32,12 +32,11 @@ class VMIX(MultiAgentActorCriticAlgorithm):
     action_selector = "epsilon_multinomial"
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingActorPolicy, "MlpPolicy": MlpValueMixingActorPolicy}
     options = (
-        real("critic_lr", 1e-3, "accepted for preset compatibility; VMIX has one optimiser, at `learning_rate`", keep=True),
         real("vf_coef", 0.1, "weight of the value loss", keep=True),
         real("ent_coef", 0.01, "fixed entropy coefficient (in place of `entropy_coef`)", keep=True),
         *QMIXER,
     )
-    without_options = ("entropy_coef",)
+    without_options = ("entropy_coef", "critic_lr")  # one optimiser, at learning_rate
     option_defaults = {
         "optimizer": "rmsprop", "buffer_size": 8, "batch_size": 8, "td_lambda": 0.8,
         "exploration_steps": 100_000, "epsilon_start": 0.5, "epsilon_finish": 0.0,
@@ -47,8 +46,8 @@ class VMIX(MultiAgentActorCriticAlgorithm):
     def _apply_options(self, values: dict[str, Any]) -> None:
         self.monotonic = bool(values["monotonic"])
         self.entropy_coef = float(values["ent_coef"])
-        values["critic_lr"] = type(self).option_table["critic_lr"].default  # one optimiser: a given critic_lr is not read
         super()._apply_options(values)
+        self.critic_lr = MultiAgentActorCriticAlgorithm.option_table["critic_lr"].default  # the policy's one optimiser does not read it
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer"], []

@@ -297,6 +297,8 @@ def test_vmix_one_step_per_iteration_on_the_newest_episodes_with_one_optimizer()
     # ε-mixed behaviour: 0.5 -> 0 over 100k steps
     assert math.isclose(model.exploration_schedule(0), 0.5) and math.isclose(model.exploration_schedule(50_000), 0.25)
     assert model.exploration_schedule(200_000) == 0.0
+    with pytest.raises(TypeError, match="VMIX: unknown keyword 'critic_lr'"):  # one optimiser: a critic rate would go unread
+        VMIX(env=SHAPED, critic_lr=1e-3)
 
 
 def test_vmix_value_mixer_is_monotonic_and_the_ablation_is_not():
