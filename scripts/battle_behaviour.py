@@ -169,7 +169,7 @@ def _baneling_statistics(first_loss: np.ndarray, banes_at_win: list[int], n_bane
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("map", help="battle map, e.g. 8m_vs_9m")
-    parser.add_argument("policy", help="a saved model (.zip) or focus_fire")
+    parser.add_argument("policy", help="a saved model (.zip), focus_fire or random")
     parser.add_argument("--episodes", type=int, default=64)
     parser.add_argument("--trace-seed", type=int, default=3)
     parser.add_argument("--no-trace", action="store_true")

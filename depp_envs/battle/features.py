@@ -16,6 +16,7 @@ import numpy as np
 
 from depp_envs.battle.data.maps import BattleLayout
 from depp_envs.battle.data.units import EFFECT_HEAL, UNIT_TABLE
+from depp_envs.battle.engine.kernels import Switch, switches
 from depp_envs.core import threads
 
 if TYPE_CHECKING:
@@ -152,14 +153,13 @@ class FeatureBuilder:
         }
         for name, value in settings.items():
             self.settings[name] = value
-        #: the writer's switches (see :func:`write_battle_features`): the parts this env has, as True
-        present = {
-            "healers": bool(is_healer[:nA].any()),
-            "pathing_grid": flags.obs_pathing_grid,
-            "terrain_height": flags.obs_terrain_height,
-            "obs_as_state": flags.obs_instead_of_state,
-        }
-        self.switches = {name: True for name, here in present.items() if here}
+        #: the writer's switches (:func:`write_battle_features`): the parts this env has
+        self.switches = switches(
+            healers=bool(is_healer[:nA].any()),
+            pathing_grid=flags.obs_pathing_grid,
+            terrain_height=flags.obs_terrain_height,
+            obs_as_state=flags.obs_instead_of_state,
+        )
         self._all_rows: np.ndarray | None = None
 
     def write(
@@ -204,13 +204,14 @@ def _inside(cells: np.ndarray, cx: int, cy: int) -> bool:
 @_inner
 def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndarray, ft: np.ndarray, type_bits: np.ndarray,
                           cells: np.ndarray, cfg, b: int, obs: np.ndarray, state: np.ndarray, avail: np.ndarray,  # noqa: ANN001
-                          alive_out: np.ndarray, health: np.ndarray, shield_frac: np.ndarray, healers: bool | None,
-                          pathing_grid: bool | None, terrain_height: bool | None, obs_as_state: bool | None) -> None:  # fmt: skip
+                          alive_out: np.ndarray, health: np.ndarray, shield_frac: np.ndarray, healers: Switch,
+                          pathing_grid: Switch, terrain_height: Switch, obs_as_state: Switch) -> None:  # fmt: skip
     """Masks (§7.3), observations (§7.4), the state (§7.5) and agent liveness of battle b
     (``health``, ``shield_frac``: work buffers of one entry per unit).
 
-    The switches are True where the env has them and None where it has not (numba then leaves
-    their code out): ``healers`` (some agent heals), ``pathing_grid`` and ``terrain_height`` (the
+    The switches (:data:`~depp_envs.battle.engine.kernels.Switch`, made by
+    :func:`~depp_envs.battle.engine.kernels.switches`) are True where the env has them and None
+    where it has not (numba then leaves their code out): ``healers`` (some agent heals), ``pathing_grid`` and ``terrain_height`` (the
     flags ``obs_pathing_grid`` and ``obs_terrain_height``), ``obs_as_state`` (``obs_instead_of_state``).
 
     ``s`` is the engine's ``(B, U)`` unit records (:data:`depp_envs.battle.engine.kernels.UNIT_STATE`). Every value is a
@@ -226,7 +227,7 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
     ar = 4 + tb + (1 + int(sa)) * int(all_h) + n_act * int(cfg.obs_last_action)
     inv_sight = 1.0 / SIGHT_RANGE
     half = cfg.half_move
-    # the switches as locals: the compiler then keeps them in registers across the stores below
+    # the settings as locals: the compiler then keeps them in registers across the stores below
     grid_step = cfg.grid_step
     obs_last_action = cfg.obs_last_action
     obs_timestep = cfg.obs_timestep_number

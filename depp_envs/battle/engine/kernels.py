@@ -23,20 +23,32 @@ Every kernel reads its inputs from named numpy records, not positional lists: th
 (:data:`UNIT_STATE`, one row per battle and slot) and the battles' (:data:`BATTLE_STATE`), the
 per-slot constants (:data:`SLOT_CONSTANTS`), the per-pair constants (:data:`PAIR_CONSTANTS`,
 ``[attacker, target]``), the terrain (one :data:`~depp_envs.battle.world.terrain.WORLD` record,
-with its compiled lookups) and the per-map switches (:data:`TICK_SETTINGS`). Clamps are written
+with its compiled lookups) and the per-map settings (:data:`TICK_SETTINGS`). Clamps are written
 ``a if a > b else b`` (max) and ``a if a < b else b`` (min), the operand numpy's ``maximum`` and
 ``minimum`` pick on ties, so that the recorded trajectories (tests/data/golden_hashes.json) keep
 the sign of every zero.
-The phases that only some maps have (healers, the Colossus hunt, line, splash and burst weapons)
-sit behind phase switches, keyword arguments of :func:`run_ticks` that are True or None: numba
-leaves out the code behind ``if switch is not None`` when the switch is None, so a map compiles
-only its own phases (each combination once, on first use).
+Phase switches. The code that only some maps need (the healers of E10 and P6, the Colossus hunt
+of E7, the line, splash and burst weapons of §3.3) sits behind switches: keyword arguments of
+:func:`run_ticks` that are ``True`` where a map has the phase and ``None`` (left out) where it
+has not, made by :func:`switches`. numba drops a branch ``if switch is not None`` from the
+compiled code when the switch's type is None, so a map compiles only its own phases (each
+combination once, on first use); it does so only for a test of a function argument against None
+(a False value, or a flag read from :data:`TICK_SETTINGS`, compiles both branches), which is why
+the switches travel as arguments from :func:`run_ticks` through :func:`tick` to each phase. A
+switch says that the code exists; the settings still decide at run time (the healing switch with
+``enemy_healers``, the Colossus switch with ``enemy_ai``). Cheap per-map differences (collision,
+path planning, weapon jitter, shields, regeneration, decay) stay run-time settings. A new
+optional phase takes a switch argument in :func:`run_ticks`, :func:`tick` and itself, an entry
+in ``BattleSim.phases`` (sim.py) and a row in
+``tests/battle/test_battle_kernels.py::test_a_map_compiles_only_its_own_phases``.
 Small helpers that run per battle or per unit inside a phase (:func:`terrain_step`,
 :func:`apply_hits`, :func:`splitmix_uniform`) are inlined; a compiled call costs more than their
 work. Compiled code is cached on disk next to this file (``cache=True``) when the folder is writable.
 """
 
 from __future__ import annotations
+
+from typing import Literal
 
 import numba
 import numpy as np
@@ -54,6 +66,8 @@ from depp_envs.battle.data.units import (
 from depp_envs.battle.world.terrain import clamp_to_map, resolve_goal, traversable
 
 # order kinds (docs/reference/battle.md §4.1)
+#: a phase switch: True where a map has the phase, None where it has not (never False: see above)
+Switch = Literal[True] | None
 IDLE, MOVE, ATTACK, HEAL, ATTACK_MOVE = 0, 1, 2, 3, 4
 # enemy AI of a map (docs/reference/battle.md §5): none (order-driven enemies), E4-E6, E7
 ENEMY_AI_NONE, ENEMY_AI_STANDARD, ENEMY_AI_ATTACK_COLOSSI = 0, 1, 2
@@ -140,7 +154,7 @@ PAIR_CONSTANTS = np.dtype(
     ],
     align=True,
 )
-#: per-map switches of a tick (a one-element array)
+#: per-map settings of a tick (a one-element array)
 TICK_SETTINGS = np.dtype(
     [
         ("n_agents", np.int64),
@@ -574,7 +588,7 @@ def area_hits(s: np.ndarray, c: np.ndarray, p: np.void, b: int, a: int, target: 
 
 
 @_phase
-def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: bool | None, jitter: bool, first: int, last: int,
+def weapons(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, special: Switch, jitter: bool, first: int, last: int,
             us: np.void, hits: np.ndarray) -> None:  # fmt: skip
     """P5-P6: every alive unit's cooldown ticks down; a unit with an attack order, a ready weapon
     and its target in reach fires (period plus SC2's jitter, T4); then the damage of the tick in
@@ -695,7 +709,7 @@ def off_creep_decay(s: np.ndarray, c: np.ndarray, first: int, last: int) -> None
 
 
 @_phase
-def deaths(s: np.ndarray, c: np.ndarray, special: bool | None, first: int, last: int) -> None:
+def deaths(s: np.ndarray, c: np.ndarray, special: Switch, first: int, last: int) -> None:
     """P7: units at HP <= 0 die (HP and shield 0); a Baneling killed by damage bursts next tick;
     orders on dead targets end."""
     U = s.shape[1]
@@ -741,14 +755,14 @@ def regenerate(s: np.ndarray, bs: np.ndarray, c: np.ndarray, cfg, first: int, la
 # ---------------------------------------------------------------------- the tick (§6)
 @_phase
 def tick(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, w: np.void, cfg, first: int, last: int,  # noqa: ANN001
-         us: np.void, hits: np.ndarray, healing: bool | None, colossi: bool | None, special: bool | None) -> None:  # fmt: skip
+         us: np.void, hits: np.ndarray, healing: Switch, colossi: Switch, special: Switch) -> None:  # fmt: skip
     """One tick of battles ``first .. last - 1``: phases P1-P8 in the order of docs/reference/battle.md §6
     (``healing``, ``colossi``, ``special``: the phase switches of :func:`run_ticks`)."""
     if cfg.enemy_ai == ENEMY_AI_STANDARD:  # P1
         enemy_orders(s, c, p, cfg.n_agents, first, last)
         if healing is not None and cfg.enemy_healers:
             enemy_healers(s, c, p, cfg.n_agents, first, last, us)
-    elif colossi is not None:  # ENEMY_AI_ATTACK_COLOSSI
+    elif colossi is not None and cfg.enemy_ai == ENEMY_AI_ATTACK_COLOSSI:
         attack_colossi(s, c, p, cfg.n_agents, first, last)
     move(s, c, w, cfg.path_planning, first, last, us)  # P2, P3
     if cfg.any_collision:
@@ -767,11 +781,11 @@ def tick(s: np.ndarray, bs: np.ndarray, c: np.ndarray, p: np.void, w: np.void, c
 @_jit
 def run_ticks(n_ticks: int, s: np.ndarray, bs: np.ndarray, c: np.ndarray, pairs: np.ndarray, world: np.ndarray, settings: np.ndarray,
               scratch: np.ndarray, hits: np.ndarray, first: int, last: int,
-              healing: bool | None = None, colossi: bool | None = None, special: bool | None = None) -> None:  # fmt: skip
+              healing: Switch = None, colossi: Switch = None, special: Switch = None) -> None:  # fmt: skip
     """Advance battles ``first .. last - 1`` by ``n_ticks`` ticks each (``pairs``, ``world``,
     ``settings`` and ``scratch``: one-element PAIR_CONSTANTS, WORLD, TICK_SETTINGS and SCRATCH arrays).
 
-    The phase switches (:func:`phase_switches`) are True where the map has healers (E10 and the
+    The phase switches (:func:`switches`) are True where the map has healers (E10 and the
     heals of P6), the Colossus hunt (E7) or line, splash and burst weapons (§3.3), and None
     where it has not.
 
@@ -788,9 +802,9 @@ def run_ticks(n_ticks: int, s: np.ndarray, bs: np.ndarray, c: np.ndarray, pairs:
             tick(s, bs, c, p, w, cfg, start, end, us, hits, healing, colossi, special)
 
 
-def phase_switches(healing: bool, colossi: bool, special: bool) -> dict[str, bool]:
-    """The keyword switches of :func:`run_ticks` for a map: the phases it has, each as ``True``."""
-    present = {"healing": healing, "colossi": colossi, "special": special}
+def switches(**present: bool) -> dict[str, Literal[True]]:
+    """The switch arguments of a compiled function (:func:`run_ticks`, the feature writer) from
+    ``name=whether the map has it``: the present ones as True, the others left out (None)."""
     return {name: True for name, here in present.items() if here}
 
 

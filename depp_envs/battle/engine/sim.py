@@ -215,7 +215,8 @@ class BattleSim:
         }
         for name, value in settings.items():
             self.settings[name] = value
-        self.phases = kernels.phase_switches(self.has_heal, enemy_ai == ENEMY_AI_ATTACK_COLOSSI, bool(special.any()))
+        #: the phase switches of ``kernels.run_ticks`` (the optional phases this map has)
+        self.phases = kernels.switches(healing=self.has_heal, colossi=enemy_ai == ENEMY_AI_ATTACK_COLOSSI, special=bool(special.any()))
         self.world = self.terrain.world_tables()
         # at most 2 hits per shot; a line or splash shot (or a burst) hits up to every unit
         self._max_hits = 2 * U * (U if "special" in self.phases else 1)
