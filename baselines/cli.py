@@ -128,8 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     envs.add_argument("--markdown", action="store_true", help="print a Markdown table")
 
     opts = sub.add_parser("options", help="list an algorithm's options (constructor keywords, preset and --set keys) with defaults")
-    families = "common, value-based, actor-critic"
-    opts.add_argument("names", nargs="+", metavar="ALGO", help=f"algorithm ({', '.join(_algo_names())}) or family ({families})")
+    names_help = f"algorithm ({', '.join(_algo_names())}) or family ({', '.join(_families())})"
+    opts.add_argument("names", nargs="+", metavar="ALGO", help=names_help)
     opts.add_argument("--markdown", action="store_true", help="print a Markdown table (docs/baselines.md's tables are this output)")
     opts.add_argument("--own", action="store_true", help="only the options an algorithm adds or sets otherwise than its family")
 
@@ -320,31 +320,57 @@ def _algo_names() -> list[str]:
     return list(ALGOS)
 
 
-def _option_classes(name: str) -> tuple[type, type | None]:
-    """``(class, family)`` of an algorithm or family name; the family is what ``--own`` compares with."""
-    from baselines.algos import algo_class
+def _families() -> tuple[str, ...]:
+    from baselines.common.options import FAMILIES
+
+    return FAMILIES
+
+
+def _family_classes() -> dict[str, type]:
+    """The option families (:data:`baselines.common.options.FAMILIES`) and their classes."""
     from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
     from baselines.common.base import MultiAgentAlgorithm
     from baselines.common.value_based import ValueDecompositionAlgorithm
 
-    families = {"common": MultiAgentAlgorithm, "value-based": ValueDecompositionAlgorithm, "actor-critic": MultiAgentActorCriticAlgorithm}
+    return dict(zip(_families(), (MultiAgentAlgorithm, ValueDecompositionAlgorithm, MultiAgentActorCriticAlgorithm), strict=True))
+
+
+def _option_classes(name: str) -> tuple[type, type | None]:
+    """``(class, family)`` of an algorithm or family name; the family is what ``--own`` compares with."""
+    import difflib
+
+    from baselines.algos import ALGOS
+    from baselines.common.base import MultiAgentAlgorithm
+    from baselines.common.value_based import ValueDecompositionAlgorithm
+
+    families = _family_classes()
     if name in families:
         cls = families[name]
         return cls, None if cls is MultiAgentAlgorithm else MultiAgentAlgorithm
-    cls = algo_class(name)
-    return cls, ValueDecompositionAlgorithm if issubclass(cls, ValueDecompositionAlgorithm) else MultiAgentActorCriticAlgorithm
+    if name.lower() not in ALGOS:
+        close = difflib.get_close_matches(name.lower(), [*ALGOS, *families], n=3, cutoff=0.6)
+        hint = f"; did you mean {' or '.join(close)}?" if close else ""
+        raise ValueError(
+            f"unknown algorithm or family {name!r}{hint} (algorithms: {', '.join(sorted(ALGOS))}; families: {', '.join(families)})"
+        )
+    cls = ALGOS[name.lower()]
+    family = ValueDecompositionAlgorithm if issubclass(cls, ValueDecompositionAlgorithm) else families["actor-critic"]
+    return cls, family
 
 
 def options_listing(names: Sequence[str], markdown: bool = False, own: bool = False) -> str:
-    """The output of ``depp options NAMES``: every option of each (``own``: those beyond its family's), without a final newline."""
-    from baselines.common.options import options_markdown, options_text, own_options
+    """The output of ``depp options NAMES``: every option of each (``own``: those beyond its family's, and the
+    family's it does not accept), without a final newline."""
+    from baselines.common.options import not_accepted, options_markdown, options_text, own_options
 
-    rows = []
+    rows, absent = [], {}
     for name in names:
         cls, family = _option_classes(name)
-        options = own_options(cls.option_table, family.option_table if own and family is not None else None)
-        rows.append((f"`{cls.__name__}`" if markdown else f"{cls.__name__} ({name})", options))
-    return options_markdown(rows) if markdown else options_text(rows)
+        compared = family.option_table if own and family is not None else None
+        label = f"`{cls.__name__}`" if markdown else f"{cls.__name__} ({name})"
+        rows.append((label, own_options(cls.option_table, compared)))
+        absent[label] = not_accepted(cls.option_table, compared)
+    return options_markdown(rows, absent) if markdown else options_text(rows, absent)
 
 
 #: a table of docs/*.md that ``depp options`` writes: the marker names the command
@@ -366,12 +392,26 @@ def _options(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_overrides(cls: type, overrides: dict) -> None:
-    """``--set`` keys and values against the algorithm's options, before anything is built."""
+def _check_overrides(cls: type, preset_params: dict, overrides: dict, run: dict) -> None:
+    """``--set`` keys, and the values of the preset, the overrides and the run settings (``run``: seed, device,
+    verbose) against the algorithm's options, before anything is built or written."""
+    from baselines.experiments.trial import RESERVED_KEYS, merge_params
+
+    table, owner = cls.option_table, f"--set ({cls.__name__})"
+
+    def pointed(error: Exception) -> SystemExit:
+        text = str(error)
+        return _usage_error(f"{text}{' ' if text.endswith('?') else '; '}`depp options {cls.algo_name}` describes each")
+
+    for key in overrides:
+        if table.canonical(key) in RESERVED_KEYS:
+            raise _usage_error(f"--set {key}: the run sets it (--seed, --device, --verbose, --env-kwarg), not --set")
+        if table.canonical(key) not in table:
+            raise pointed(table.unknown(key, owner, listing=False))
     try:
-        cls.option_table.resolve(overrides, owner=f"--set ({cls.__name__})")
-    except TypeError as error:
-        raise _usage_error(f"{error}; `depp options {cls.algo_name}` describes each") from error
+        cls.check_options({**merge_params(preset_params, overrides), **run}, owner=owner)
+    except (TypeError, ValueError, NotImplementedError) as error:
+        raise pointed(error) from error
 
 
 def _parse_pairs(pairs: list[str], what: str) -> dict:
@@ -400,11 +440,11 @@ def _train(args: argparse.Namespace) -> int:
         retain_freed_memory()
     cls = algo_class(args.algo)
     try:
-        _, preset_name, _ = resolve_preset(cls.algo_name, args.preset)
+        _, preset_name, preset_params = resolve_preset(cls.algo_name, args.preset)
     except ValueError as error:
         raise SystemExit(f"depp: {error}") from error
     overrides = _parse_pairs(args.overrides, "--set")
-    _check_overrides(cls, overrides)
+    _check_overrides(cls, preset_params, overrides, {"seed": args.seed, "device": args.device, "verbose": args.verbose})
     spec = TrialSpec(
         algo=cls.algo_name, env=args.env, preset=preset_name, overrides=overrides,
         env_kwargs=_parse_pairs(args.env_kwargs, "--env-kwarg"), seed=args.seed, steps=args.steps,

@@ -1,12 +1,13 @@
 """DOP (Wang et al. 2021) with the settings of Hu et al. (docs/reference/algorithms.md §4.9, §5.9, §11.3, §11.9).
 
-Hyperparameters (paper defaults = preset ``dop``): RMSprop lr 5e-4 for the agents and
-``critic_lr`` 5e-4 for critic and mixer (the reference ignores ``critic_lr``; this library honours
-it); on-policy buffer 64 (critic: uniform 32; actor: the latest 32) and off-policy buffer 5000
-(uniform 64); on-policy TD(λ = 0.8), off-policy tree-backup (λ_tb 0.93, ``step`` 5); one critic
-step per time index of the concatenated batch; target copy every 600 critic steps; behaviour
-ε-mixed with ε 0.5 -> 0.05 over 500k steps and the same ε as a floor inside the learning policy;
-no entropy term; critic 256 wide, QMixer E 32 (1 layer); clip 20; γ 0.99.
+A decomposed off-policy critic ``Q_tot = Mix(s, Q_i(u^i))`` (a per-agent network mixed by a
+one-layer QMixer) and a policy gradient weighted by the mixer's credits ``k_i(s)``. The critic
+learns from a uniform batch of the on-policy ring (TD(λ) targets) concatenated with a uniform
+batch of the off-policy ring (tree-backup targets, ``tb_lambda``, ``tb_step``), one gradient step
+per time index, and its target is copied every ``target_update_interval`` of those steps; the actor
+trains on the latest ``batch_size`` episodes. Behaviour is ε-mixed and the same ε floors the
+learning policy. ``critic_lr`` is honoured (the reference ignores it). The values (the paper's,
+preset ``dop``) are listed by ``depp options dop``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,15 @@ import torch
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.buffers import EpisodeBatch
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
-from baselines.common.options import CRITIC_HIDDEN_DIM, MIXING_EMBED_DIM, OFF_BATCH_SIZE, integer, real
+from baselines.common.options import (
+    CRITIC_HIDDEN_DIM,
+    MIXING_EMBED_DIM,
+    OFF_BATCH_SIZE,
+    OFF_BUFFER_SIZE,
+    TARGET_UPDATE_INTERVAL,
+    integer,
+    real,
+)
 from baselines.common.returns import tree_backup_targets
 
 
@@ -42,18 +51,21 @@ class DOP(MultiAgentActorCriticAlgorithm):
     """Decomposed off-policy critic ``Q_tot = Mix(s, Q_i(u^i))`` and a credit-weighted decomposed policy gradient.
 
     Options: the actor-critic ones with DOP's defaults (``critic_lr`` honoured, unlike the
-    reference; ``target_update_interval`` counts critic gradient steps) and the tree-backup and
-    critic options below (``depp options dop``).
+    reference; ``target_update_interval`` counts critic gradient steps), and the off-policy ring's,
+    the tree-backup and the critic options below; ``depp options dop`` lists them all, and the
+    reference's key names are accepted as aliases.
     """
 
     algo_name = "dop"
     critic = "dop"
     action_selector = "epsilon_multinomial"
     options = (
+        TARGET_UPDATE_INTERVAL.but(meaning="critic gradient steps (one per time index of a batch) between hard target copies"),
+        OFF_BUFFER_SIZE,
         OFF_BATCH_SIZE,
-        real("tb_lambda", 0.93, "λ of the off-policy tree-backup targets", keep=True),
-        integer("tb_step", 5, "tree-backup horizon N", keep=True),
-        CRITIC_HIDDEN_DIM.but(default=256, meaning="width of the per-agent critic network"),
+        real("tb_lambda", 0.93, "λ of the off-policy tree-backup targets", unit=True, keep=True),
+        integer("tb_step", 5, "tree-backup horizon N", low=1, keep=True),
+        CRITIC_HIDDEN_DIM.but(default=256),
         MIXING_EMBED_DIM,
     )
     option_defaults = {
@@ -62,11 +74,17 @@ class DOP(MultiAgentActorCriticAlgorithm):
         "exploration_steps": 500_000, "epsilon_start": 0.5, "epsilon_finish": 0.05,
     }  # fmt: skip
 
-    def _apply_options(self, values: dict[str, Any]) -> None:
+    network_options = ("critic_hidden_dim", "mixing_embed_dim")
+
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
         if values["off_batch_size"] > values["off_buffer_size"]:
             raise ValueError(
-                f"DOP: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
+                f"{owner}: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
             )
+
+    def _apply_options(self, values: dict[str, Any]) -> None:
         if values["critic_kwargs"] is None:
             values["critic_kwargs"] = dict(
                 critic_hidden_dim=values["critic_hidden_dim"], mixing_embed_dim=values["mixing_embed_dim"], hypernet_layers=1

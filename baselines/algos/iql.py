@@ -1,7 +1,7 @@
 """Independent Q-learning with recurrent agents and double-Q (docs/reference/algorithms.md §5.1).
 
-Hyperparameters (preset ``iql``): Adam lr 5e-4, batch 32 of a 5000-episode buffer, one-step
-targets, ε 1 -> 0.05 over 100k steps, GRU 64, target copy every 200 episodes, clip 10, γ 0.99.
+Each agent's utility is regressed on the team reward with one-step targets; the values (preset
+``iql``) are listed by ``depp options iql``.
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """LICA (Zhou et al. 2020) with the settings of Hu et al. (docs/reference/algorithms.md §4.7, §5.8, §5.11).
 
-Hyperparameters (paper defaults = preset ``lica``): Adam, actor lr 2.5e-3, critic lr 5e-4; uniform
-batches of 32 from a 128-episode buffer, one training call per iteration of 8 episodes; critic
-TD(λ = 0.6), SARSA-style on the target critic at the stored actions, loss without ½; critic target
-hard-copied every 200 **critic updates**; adaptive entropy ``entropy_coef`` 0.06; critic
-``lica_mixing_embed_dim`` 64, ``hypernet_embed_dim`` 64 (non-monotonic); GRU 64; clip 10; γ 0.99.
+A non-monotonic policy-mixing critic ``Q(s, p_1..p_n)`` (hypernetworks on the state over the
+concatenated action vectors) learns SARSA-style TD(λ) targets of the target critic at the stored
+actions (loss without ½) on a uniform batch of the on-policy ring; the actors maximise
+``Q(s, π_1..π_n)`` end-to-end plus an adaptive entropy term (``entropy_coef``). The critic's target
+is hard-copied every ``target_update_interval`` **critic updates** (one per training call). The
+values (the paper's, preset ``lica``) are listed by ``depp options lica``.
 """
 
 from __future__ import annotations
@@ -13,22 +14,24 @@ from typing import Any
 
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
-from baselines.common.options import integer
+from baselines.common.options import TARGET_UPDATE_INTERVAL, integer
 
 
 class LICA(MultiAgentActorCriticAlgorithm):
     """Policy-mixing critic ``Q(s, π_1..π_n)``; actors are trained end-to-end through it, plus adaptive entropy.
 
     Options: the actor-critic ones with LICA's defaults (``target_update_interval`` counts critic
-    updates) and the critic's below (``depp options lica``).
+    updates) and the critic's below; ``depp options lica`` lists them all, and the reference's key
+    names are accepted as aliases.
     """
 
     algo_name = "lica"
     critic = "lica"
     action_selector = "categorical"
     options = (
-        integer("lica_mixing_embed_dim", 64, "the critic's mixing width E_L"),
-        integer("hypernet_embed_dim", 64, "the critic's hypernetwork width Hl"),
+        TARGET_UPDATE_INTERVAL.but(meaning="critic updates (one per training call) between hard target copies"),
+        integer("lica_mixing_embed_dim", 64, "the critic's mixing width E_L", low=1),
+        integer("hypernet_embed_dim", 64, "the critic's hypernetwork width Hl", low=1),
     )
     option_defaults = {
         "learning_rate": 2.5e-3, "critic_lr": 5e-4, "buffer_size": 128, "batch_size": 32, "td_lambda": 0.6, "entropy_coef": 0.06,

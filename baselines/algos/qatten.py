@@ -1,9 +1,10 @@
 """Qatten (Yang et al. 2020) with the settings of Hu et al. (docs/reference/algorithms.md §4.4, §5.4).
 
-Hyperparameters (paper defaults = preset ``qatten``): as QMIX — Adam lr 1e-3, batch 128 of a
-5000-episode buffer, 8 episodes per iteration, TD(λ = 0.6), ε 1 -> 0.05 over 100k steps, GRU 64,
-target copy every 200 episodes, clip 10, γ 0.99 — with the attention mixer: 4 heads, query
-``S -> 64 -> 32``, keys ``d_e -> 32``, head weights ``S -> 64 -> 4`` (``|·|``), constant ``S -> 32 -> 1``.
+QMIX's training with a multi-head attention mixer: per head, a query from the state and keys
+from each agent's features give attention weights ``λ_{h,i}`` over the agents' utilities; the
+heads are summed with weights ``w_h >= 0`` from the state (``|·|``; ``monotonic=False`` is the
+ablation) and a state value ``c(s)`` is added. The sizes (the paper's, preset ``qatten``) are
+listed by ``depp options qatten``.
 
 The per-agent key features ``e_i`` come from the env's own tensors (``qatten_key_input``): the
 agent's observation (default, any env) or the i-th ``agent_own_state_size`` slice of the state
@@ -16,7 +17,7 @@ from typing import Any
 
 import torch
 
-from baselines.common.options import HYPERNET_EMBED, MIXING_EMBED_DIM, MONOTONIC, Option, choice, integer, unused
+from baselines.common.options import MONOTONIC, choice, integer
 from baselines.common.value_based import ValueDecompositionAlgorithm
 
 KEY_INPUTS = ("obs", "state_slice")
@@ -25,8 +26,8 @@ KEY_INPUTS = ("obs", "state_slice")
 class Qatten(ValueDecompositionAlgorithm):
     """Multi-head attention mixing ``Q_tot = Σ_h w_h Σ_i λ_{h,i} Q_i + c(s)`` with ``w_h >= 0``.
 
-    Options: the value-based ones and the attention mixer's below (the reference's key names;
-    ``depp options qatten``).
+    Options: the value-based ones and the attention mixer's below (the reference's key names);
+    ``depp options qatten`` lists them all, and the reference's aliases (``lr``, ...) are accepted.
     """
 
     algo_name = "qatten"
@@ -37,35 +38,38 @@ class Qatten(ValueDecompositionAlgorithm):
             "`state_slice` = the i-th block of `agent_own_state_size` entries of the state (the SMAC layout)",
             KEY_INPUTS, store=lambda v: v,
         ),
-        Option(
-            "agent_own_state_size", None, "the block size for `state_slice`, an int (never inferred by building an env)", "int | None",
-            store=lambda v: v,
+        integer(
+            "agent_own_state_size", None, "the block size for `state_slice` (never inferred by building an env)", low=1, keep=True,
         ),
-        integer("n_attention_head", 4, "attention heads"),
-        integer("n_query_embedding_layer1", 64, "width Q1 of the query network's hidden layer"),
-        integer("n_query_embedding_layer2", 32, "query size Q2"),
-        integer("n_key_embedding_layer1", 32, "key size; must equal the query size"),
-        integer("n_head_embedding_layer1", 64, "width of the head-weight network's hidden layer"),
-        integer("n_head_embedding_layer2", 4, "outputs of the head-weight network; must equal n_attention_head"),
-        integer("n_constrant_value", 32, "width C of the state-value network c(s) (the reference's spelling)"),
-        Option("type", "weighted", "head weighting; only `weighted` (the reference's default) is supported", "str"),
+        integer("n_attention_head", 4, "attention heads", low=1),
+        integer("n_query_embedding_layer1", 64, "width Q1 of the query network's hidden layer", low=1),
+        integer("n_query_embedding_layer2", 32, "query size Q2", low=1),
+        integer("n_key_embedding_layer1", 32, "key size; must equal the query size", low=1),
+        integer("n_head_embedding_layer1", 64, "width of the head-weight network's hidden layer", low=1),
+        integer("n_head_embedding_layer2", 4, "outputs of the head-weight network; must equal n_attention_head", low=1),
+        integer("n_constrant_value", 32, "width C of the state-value network c(s) (the reference's spelling)", low=1),
+        choice("type", "weighted", "head weighting; only `weighted` (the reference's default) is implemented", ("weighted",)),
         MONOTONIC.but(meaning="`|·|` on the head weights; False is the ablation"),
-        unused(MIXING_EMBED_DIM, "Qatten"),
-        unused(HYPERNET_EMBED, "Qatten"),
     )  # fmt: skip
     network_options = (
         "n_attention_head", "n_query_embedding_layer1", "n_query_embedding_layer2", "n_key_embedding_layer1",
         "n_head_embedding_layer1", "n_head_embedding_layer2", "n_constrant_value", "type", "monotonic",
     )  # fmt: skip
 
-    def _apply_options(self, values: dict[str, Any]) -> None:
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
         size = values["agent_own_state_size"]
-        if values["qatten_key_input"] == "state_slice" and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+        if values["qatten_key_input"] == "state_slice" and size is None:
             raise ValueError(
-                "Qatten: qatten_key_input='state_slice' needs agent_own_state_size as a positive int (the size of each agent's "
+                f"{owner}: qatten_key_input='state_slice' needs agent_own_state_size as a positive int (the size of each agent's "
                 f"slice of the state), got {size!r}; the library never instantiates an environment to derive it"
             )
-        super()._apply_options(values)
+        if values["mixer_kwargs"] is not None:
+            return  # the mixer checks its own keywords
+        for name, other in (("n_key_embedding_layer1", "n_query_embedding_layer2"), ("n_head_embedding_layer2", "n_attention_head")):
+            if values[name] != values[other]:
+                raise ValueError(f"{owner}: {name} ({values[name]}) must equal {other} ({values[other]})")
 
     def _build_policy(self) -> None:
         if self.qatten_key_input == "obs":

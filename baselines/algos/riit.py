@@ -1,20 +1,20 @@
 """RIIT (Hu et al. 2021), the paper's own actor-critic (docs/reference/algorithms.md §4.8, §5.10, §5.11).
 
-Hyperparameters (paper defaults = preset ``riit``): Adam for actor and critic, lr 1e-3 each,
-Adam eps 1e-7; 8 episodes per iteration go into **both** buffers: the on-policy ring of 128
-(``buffer_size``; the latest 32 = ``batch_size`` train) and the off-policy ring of 5000
-(``off_buffer_size``; uniform 64 = ``off_batch_size``); critic = per-agent MLP 128 on
-``[o^i, id, p^i]`` mixed by the QMixer (1 hypernet layer, E 32, ``abs``; ``monotonic=False`` is the
-ablation); on-policy TD(λ = 0.6), off-policy λ = 0; adaptive entropy ``entropy_coef`` 0.03; target
-copy every 200 episodes; clip 10; γ 0.99. ``riit_online=True``: no off-policy stage, uniform 32 of
-the 128-ring, target copy after every training call.
+Every iteration's episodes go into **both** buffers: the on-policy ring of ``buffer_size`` (its
+latest ``batch_size`` train) and the off-policy ring of ``off_buffer_size`` (uniform batches of
+``off_batch_size``). The critic is a per-agent MLP on ``[o^i, id, p^i]`` mixed by the QMixer
+(``monotonic=False`` is the ablation); it learns SARSA-style TD(λ) targets on the on-policy batch
+and one-step targets on the off-policy one, and the actors maximise ``Q_tot(s, π_1..π_n)``
+end-to-end plus an adaptive entropy term (``entropy_coef``). ``riit_online=True``: no off-policy
+stage (no off-policy ring), uniform batches of the on-policy ring, target copy after every
+training call. The values (the paper's, preset ``riit``) are listed by ``depp options riit``.
 
 Continuous actions (an extension, docs/reference/algorithms.md §5.10 allows it; FACMAC-style, for
 ``depp/ContinuousPP-3a-v0``): the actor is deterministic, ``μ = mid + half · tanh(z)`` inside the
 action Box, and the critic's ``p^i`` is the continuous action itself (stored actions in the critic
-update, ``μ`` in the actor update). Behaviour adds Gaussian noise ``act_noise · half`` (0.1) and
-clamps to the bounds, so stored = executed. The actor loss is ``-Σ m Q_tot(s_t, μ_t) / Σ m`` plus
-``action_reg · mean(z²)`` (1e-3) against tanh saturation. A deterministic policy has no entropy:
+update, ``μ`` in the actor update). Behaviour adds Gaussian noise ``act_noise · half`` and clamps
+to the bounds, so stored = executed. The actor loss is ``-Σ m Q_tot(s_t, μ_t) / Σ m`` plus
+``action_reg · mean(z²)`` against tanh saturation. A deterministic policy has no entropy:
 ``entropy_coef`` defaults to 0.03 with discrete actions and 0 with continuous ones, and a non-zero
 value with continuous actions is an error. Preset ``riit_cpp``.
 """
@@ -28,7 +28,7 @@ import torch
 from baselines.common.actor_critic import MultiAgentActorCriticAlgorithm
 from baselines.common.buffers import EpisodeBatch
 from baselines.common.exploration import adaptive_entropy_loss, categorical_entropy
-from baselines.common.options import CRITIC_HIDDEN_DIM, OFF_BATCH_SIZE, QMIXER, Option, flag, mapping, non_negative
+from baselines.common.options import CRITIC_HIDDEN_DIM, OFF_BATCH_SIZE, OFF_BUFFER_SIZE, QMIXER, flag, mapping, real
 from depp_envs.core.batched import BatchedMultiAgentEnv
 
 #: the adaptive entropy coefficient with discrete actions when ``entropy_coef`` is not given
@@ -38,7 +38,9 @@ DISCRETE_ENTROPY_COEF = 0.03
 class RIIT(MultiAgentActorCriticAlgorithm):
     """Monotonic mixing critic ``Q_tot(s, π_1..π_n)``; actors maximise it end-to-end, plus adaptive entropy.
 
-    Options: the actor-critic ones with RIIT's defaults, and the critic's below (``depp options riit``).
+    Options: the actor-critic ones with RIIT's defaults, and the off-policy ring's, the continuous
+    actions' and the critic's below; ``depp options riit`` lists them all, and the reference's key
+    names (``lambd``, ``rnn_hidden_dim``, ...) are accepted as aliases.
     """
 
     algo_name = "riit"
@@ -46,36 +48,53 @@ class RIIT(MultiAgentActorCriticAlgorithm):
     action_selector = "categorical"
     options = (
         mapping("optimizer_kwargs", "keyword arguments of the torch optimisers; None: `{'eps': 1e-7}` (the paper's Adam)"),
+        OFF_BUFFER_SIZE,
         OFF_BATCH_SIZE,
-        Option(
+        real(
             "entropy_coef", None, "c of `-c·H/sg(H)`; None: 0.03 with discrete actions, 0 with continuous ones "
-            "(a deterministic actor; non-zero is refused there)", "float | None", store=float,
+            "(a deterministic actor; non-zero is refused there)", low=0, keep=True,
         ),
-        non_negative("action_reg", 1e-3, "continuous actions: coefficient of `mean(z²)` on the actor's pre-tanh outputs"),
+        real("act_noise", 0.1, "continuous actions: Gaussian exploration noise std over the action Box's half-width", low=0, keep=True),
+        real("action_reg", 1e-3, "continuous actions: coefficient of `mean(z²)` on the actor's pre-tanh outputs", low=0, keep=True),
         CRITIC_HIDDEN_DIM.but(meaning="width of the per-agent critic MLP"),
         *QMIXER,
-        flag("riit_online", False, "the `riit_online` variant: no off-policy stage, target copy after every training call", keep=True),
+        flag(
+            "riit_online", False, "the `riit_online` variant: no off-policy stage (`off_buffer_size` 0), target copy after every "
+            "training call", keep=True,
+        ),
     )  # fmt: skip
     option_defaults = {"buffer_size": 128, "batch_size": 32, "off_buffer_size": 5000, "hypernet_layers": 1}
     network_options = (
         "critic_hidden_dim", "obs_agent_id", "mixing_embed_dim", "hypernet_layers", "hypernet_embed", "monotonic", "positive",
     )  # fmt: skip
 
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
+        if values["riit_online"]:
+            if "off_buffer_size" in given and values["off_buffer_size"]:
+                raise ValueError(
+                    f"{owner}: off_buffer_size={values['off_buffer_size']!r} with riit_online=True, which has no off-policy "
+                    "stage; leave off_buffer_size out or 0"
+                )
+        elif values["off_batch_size"] > values["off_buffer_size"]:
+            raise ValueError(
+                f"{owner}: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
+            )
+
     def _apply_options(self, values: dict[str, Any]) -> None:
-        self.monotonic = bool(values["monotonic"])
         entropy_coef = values["entropy_coef"]
         # None until an env says which: 0.03 (discrete) or 0 (continuous); see _check_env
         self._entropy_coef_arg = None if entropy_coef is None else float(entropy_coef)
         values["entropy_coef"] = DISCRETE_ENTROPY_COEF if entropy_coef is None else entropy_coef
         if values["riit_online"]:
-            values["off_buffer_size"] = 0
-        elif values["off_batch_size"] > values["off_buffer_size"]:
-            raise ValueError(
-                f"RIIT: off_batch_size ({values['off_batch_size']}) cannot exceed off_buffer_size ({values['off_buffer_size']})"
-            )
+            values["off_buffer_size"] = 0  # the default's ring is not built: no off-policy stage
         if values["optimizer_kwargs"] is None:
             values["optimizer_kwargs"] = {"eps": 1e-7}
         super()._apply_options(values)
+
+    def _critic_policy_kwargs(self) -> dict[str, Any]:
+        return {**super()._critic_policy_kwargs(), "act_noise": self.act_noise}
 
     def _check_env(self, env: BatchedMultiAgentEnv) -> None:
         """Discrete or continuous actions; resolves ``entropy_coef`` for continuous ones (no entropy there)."""

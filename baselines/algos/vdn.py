@@ -1,7 +1,6 @@
 """VDN (Sunehag et al. 2018): ``Q_tot = Σ_i Q_i``, otherwise as QMIX (docs/reference/algorithms.md §5.2).
 
-Hyperparameters (preset ``vdn``): as QMIX — Adam lr 1e-3, batch 128 / buffer 5000, TD(λ = 0.6),
-ε over 100k steps, GRU 64, target copy every 200 episodes.
+The values (preset ``vdn``, QMIX's) are listed by ``depp options vdn``.
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
 """VMIX (Su et al. 2021) with the settings of Hu et al. (docs/reference/algorithms.md §2.3, §4.10, §5.7).
 
-Hyperparameters (paper defaults = preset ``vmix``): one RMSprop (α 0.99, eps 1e-8), lr 1e-3, over
-agents and mixer; buffer 8 = batch 8, so each update uses exactly the 8 newest episodes; TD(λ = 0.8)
-on the online ``V_tot`` (no target network); ``vf_coef`` 0.1, fixed ``ent_coef`` 0.01; behaviour
-ε-mixed with ε 0.5 -> 0 over 100k steps; value mixer = QMixer with 2 hypernet layers, E 32, Hh 64,
-``abs`` (``monotonic=False`` is the ablation); GRU 64; clip 10; γ 0.99.
+An advantage actor-critic whose state value is mixed: each agent's GRU has a logit head and a
+value head ``V_i``, and a QMixer over the state mixes them into ``V_tot(s)`` (``monotonic=False``
+is the ablation). One optimiser steps agents and mixer together on the ``batch_size`` newest
+episodes of a ring of ``buffer_size``: TD(λ) returns on the online ``V_tot`` (no target network),
+the advantage ``sg(G_t) - V_tot(s_t)`` shared by all agents, a value loss weighted by ``vf_coef``
+and a fixed entropy bonus ``ent_coef``; behaviour is ε-mixed. The values (the paper's, preset
+``vmix``) are listed by ``depp options vmix``.
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ from baselines.policies import MlpValueMixingActorPolicy, ValueMixingActorPolicy
 class VMIX(MultiAgentActorCriticAlgorithm):
     """Advantage actor-critic with the state value mixed monotonically: ``V_tot(s) = Mix(s, V_1..V_n)``.
 
-    Options: the actor-critic ones with VMIX's defaults (one optimiser at ``learning_rate``; the
-    fixed ``ent_coef`` in place of ``entropy_coef``), and the value mixer's below (``depp options vmix``).
+    Options: the actor-critic ones with VMIX's defaults (one optimiser at ``learning_rate``, so no
+    ``critic_lr``; no target network, so no ``target_update_interval``; the fixed ``ent_coef`` in
+    place of ``entropy_coef``), and the value mixer's below; ``depp options vmix`` lists them all,
+    and the reference's key names are accepted as aliases.
     """
 
     algo_name = "vmix"
@@ -32,22 +36,20 @@ class VMIX(MultiAgentActorCriticAlgorithm):
     action_selector = "epsilon_multinomial"
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ValueMixingActorPolicy, "MlpPolicy": MlpValueMixingActorPolicy}
     options = (
-        real("vf_coef", 0.1, "weight of the value loss", keep=True),
-        real("ent_coef", 0.01, "fixed entropy coefficient (in place of `entropy_coef`)", keep=True),
+        real("vf_coef", 0.1, "weight of the value loss", low=0, keep=True),
+        real("ent_coef", 0.01, "fixed entropy coefficient (in place of `entropy_coef`)", low=0, keep=True),
         *QMIXER,
     )
-    without_options = ("entropy_coef", "critic_lr")  # one optimiser, at learning_rate
+    #: one optimiser, at learning_rate; no target network; a fixed entropy coefficient (ent_coef)
+    without_options = ("target_update_interval", "critic_lr", "entropy_coef")
     option_defaults = {
         "optimizer": "rmsprop", "buffer_size": 8, "batch_size": 8, "td_lambda": 0.8,
         "exploration_steps": 100_000, "epsilon_start": 0.5, "epsilon_finish": 0.0,
     }  # fmt: skip
     network_options = ("mixing_embed_dim", "hypernet_embed", "hypernet_layers", "monotonic", "positive")
 
-    def _apply_options(self, values: dict[str, Any]) -> None:
-        self.monotonic = bool(values["monotonic"])
-        self.entropy_coef = float(values["ent_coef"])
-        super()._apply_options(values)
-        self.critic_lr = MultiAgentActorCriticAlgorithm.option_table["critic_lr"].default  # the policy's one optimiser does not read it
+    def _critic_policy_kwargs(self) -> dict[str, Any]:
+        return {}  # the policy's one optimiser runs at learning_rate
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer"], []

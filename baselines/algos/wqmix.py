@@ -1,11 +1,10 @@
 """Weighted QMIX (Rashid et al. 2020): OW-QMIX and CW-QMIX (docs/reference/algorithms.md §4.3, §4.6, §5.6).
 
-Hyperparameters (paper defaults = presets ``ow_qmix`` / ``cw_qmix``): QMIX's settings — Adam lr
-1e-3, batch 128 of a 5000-episode buffer, 8 episodes per iteration, TD(λ = 0.6) on the central
-target, ε 1 -> 0.05 over 100k steps, GRU 64, target copy of all four networks every 200 episodes,
-clip 10 over all parameters, γ 0.99 — with the original-layout QMixer (E 32, 2 hypernet layers
-of width 64), a central GRU agent (64) and an unrestricted central mixer (256), weight ``w`` α = 0.1
-and loss coefficients ``qmix_loss`` = ``central_loss`` = 1.
+QMIX's training (presets ``ow_qmix`` / ``cw_qmix``, whose values ``depp options ow_qmix`` lists)
+with the original-layout QMixer, an unrestricted central ``Q̂*`` (its own GRU agent and a
+feed-forward central mixer) that makes the targets, and a weighted QMIX loss: the weight is 1 on
+the transitions the weighting favours and ``w`` (α) elsewhere; the target copy covers all four
+networks.
 
 Per training call (shapes: B episodes, T transitions, N agents, A actions):
 
@@ -26,7 +25,7 @@ from typing import Any, ClassVar
 
 import torch
 
-from baselines.common.options import QMIXER, Option, flag, integer, real
+from baselines.common.options import QMIXER, Option, choice, flag, integer, real
 from baselines.common.value_based import TDBatch, ValueDecompositionAlgorithm
 from baselines.policies import MlpWeightedQMIXPolicy, WeightedQMIXPolicy
 
@@ -46,7 +45,7 @@ def wqmix_weights(
 
     Args:
         weighting: ``"optimistic"`` (OW) or ``"central"`` (CW).
-        alpha: the down-weight α of the other transitions (``w``, 0.1).
+        alpha: the down-weight α of the other transitions (the option ``w``).
         q_tot: ``[B, T]`` QMIX's ``Q_tot(s_t, u_t)``.
         targets: ``[B, T]`` the targets ``y_t``.
         actions: ``[B, T, N]`` taken actions (CW only).
@@ -71,7 +70,8 @@ class WQMIX(ValueDecompositionAlgorithm):
 
     Use :class:`OWQMIX` or :class:`CWQMIX` (presets ``ow_qmix`` / ``cw_qmix``), or this class with ``weighting``.
     Options: the value-based ones, the weighting, the loss coefficients, the QMixer's and the
-    central networks' below (``depp options ow_qmix``).
+    central networks' below; ``depp options ow_qmix`` lists them all, and the reference's key names
+    (``lr``, ``rnn_hidden_dim``, ...) are accepted as aliases.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": WeightedQMIXPolicy, "MlpPolicy": MlpWeightedQMIXPolicy}
@@ -79,18 +79,17 @@ class WQMIX(ValueDecompositionAlgorithm):
     #: the weighting fixed by a subclass (None: from the keyword)
     fixed_weighting: ClassVar[str | None] = None
     options = (
-        Option(
-            "weighting", None, "`optimistic` (OW-QMIX) or `central` (CW-QMIX); None: the class's (`OWQMIX`, `CWQMIX`)",
-            "str | None", f"one of {WEIGHTINGS} or None", lambda v: v is None or v in WEIGHTINGS,
-        ),
+        choice("weighting", None, "`optimistic` (OW-QMIX) or `central` (CW-QMIX); None: the class's (`OWQMIX`, `CWQMIX`)", WEIGHTINGS),
         flag("hysteretic_qmix", None, "the reference's switch for the weighting (True: optimistic); must agree with `weighting`"),
         real("w", 0.1, "α, the weight of the down-weighted transitions", unit=True, keep=True, symbol="α"),
-        real("qmix_loss", 1.0, "coefficient of the weighted QMIX loss (no ½, as the reference)", keep=True),
-        real("central_loss", 1.0, "coefficient of the central loss (with ½)", keep=True),
+        real("qmix_loss", 1.0, "coefficient of the weighted QMIX loss (no ½, as the reference)", low=0, keep=True),
+        real("central_loss", 1.0, "coefficient of the central loss (with ½)", low=0, keep=True),
         *QMIXER,
-        integer("central_rnn_hidden_dim", 64, "hidden size of the central agent (honoured; the reference reads `rnn_hidden_dim`)"),
-        integer("central_mixing_embed_dim", 256, "width of the feed-forward central mixer"),
-        integer("central_action_embed", 1, "central values per action"),
+        integer(
+            "central_rnn_hidden_dim", 64, "hidden size of the central agent (honoured; the reference reads `rnn_hidden_dim`)", low=1
+        ),
+        integer("central_mixing_embed_dim", 256, "width of the feed-forward central mixer", low=1),
+        integer("central_action_embed", 1, "central values per action", low=1),
         Option(
             "central_mixer", "ff", "the central mixer", "str", "'ff' (the feed-forward mixer of docs/reference/algorithms.md §4.6, "
             "the only one implemented)", lambda v: v == "ff",
@@ -99,6 +98,19 @@ class WQMIX(ValueDecompositionAlgorithm):
     network_options = ("mixing_embed_dim", "hypernet_embed", "hypernet_layers", "monotonic", "positive")
     #: the options that go to the policy (its central networks)
     central_options = ("central_rnn_hidden_dim", "central_mixing_embed_dim", "central_action_embed")
+
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
+        cls._resolve_weighting(owner, values["weighting"], values["hysteretic_qmix"])
+        clash = [name for name in cls.central_options if name in given and name in (values["policy_kwargs"] or {})]
+        if clash:
+            raise ValueError(f"{owner}: {', '.join(clash)} given both as an option and in policy_kwargs; give each once")
+        if not values["double_q"]:
+            raise ValueError(
+                f"{owner}: double_q=False, but {cls.__name__}'s greedy next actions always come from the online QMIX agents "
+                "(its targets are the central networks'), so the switch would go unread; leave double_q True"
+            )
 
     def _apply_options(self, values: dict[str, Any]) -> None:
         self.weighting = self._resolve_weighting(type(self).__name__, values["weighting"], values["hysteretic_qmix"])

@@ -32,8 +32,9 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
     Options: :data:`~baselines.common.options.COMMON`, :data:`~baselines.common.options.AGENT` and
     :data:`~baselines.common.options.ACTOR_CRITIC` (``depp options actor-critic`` lists them):
     ``learning_rate`` is the actor's, ``critic_lr`` the critic's; ε-mixing is off unless an
-    algorithm sets it. A subclass adds its critic's options and names them in ``network_options``:
-    they become ``critic_kwargs`` unless that is given.
+    algorithm sets it (and refused for the ones that sample π itself). A subclass adds its critic's
+    options and names them in ``network_options``: they become ``critic_kwargs`` unless that is
+    given; its options that go to the policy come from :meth:`_critic_policy_kwargs`.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {"RnnPolicy": ActorCriticMixingPolicy, "MlpPolicy": MlpActorCriticMixingPolicy}
@@ -44,6 +45,16 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
     critic: ClassVar[str] = "riit"
     #: behaviour policy (``ActorCriticMixingPolicy.action_selector``)
     action_selector: ClassVar[str] = "categorical"
+
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
+        mixed = [name for name in ("epsilon_start", "epsilon_finish") if values[name]]
+        if cls.action_selector == "categorical" and mixed:
+            raise ValueError(
+                f"{owner}: {' and '.join(f'{n}={values[n]!r}' for n in mixed)}, but {cls.__name__} samples its policy without "
+                "ε-mixing (only the ε-mixed algorithms, VMIX and DOP, read epsilon_start / epsilon_finish); leave them 0"
+            )
 
     def _apply_options(self, values: dict[str, Any]) -> None:
         self.off_buffer: MultiAgentEpisodeBuffer | None = None
@@ -61,13 +72,16 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
             **self._agent_policy_kwargs(),
             critic=type(self).critic,
             critic_kwargs=self.critic_kwargs,
-            critic_lr=self.critic_lr,
             action_selector=type(self).action_selector,
-            act_noise=self.act_noise,
+            **self._critic_policy_kwargs(),
             **self.policy_kwargs,
         )
         self.exploration_schedule = EpsilonSchedule(self.epsilon_start, self.epsilon_finish, self.exploration_steps)
         self.exploration_rate = self.exploration_schedule(self.num_timesteps)
+
+    def _critic_policy_kwargs(self) -> dict[str, Any]:
+        """The policy keywords that come from this algorithm's options: the critic's learning rate here."""
+        return {"critic_lr": self.critic_lr}
 
     def _new_buffer(self, cls: type[MultiAgentEpisodeBuffer], capacity: int, seed_offset: int) -> MultiAgentEpisodeBuffer:
         return cls(
@@ -84,7 +98,8 @@ class MultiAgentActorCriticAlgorithm(MultiAgentAlgorithm):
 
     def _build_buffers(self) -> None:
         self.replay_buffer = self._new_buffer(OnPolicyEpisodeBuffer, self.buffer_size, 0)
-        self.off_buffer = self._new_buffer(MultiAgentEpisodeBuffer, self.off_buffer_size, 1) if self.off_buffer_size else None
+        off_buffer_size = getattr(self, "off_buffer_size", 0)  # an option of the algorithms with an off-policy stage
+        self.off_buffer = self._new_buffer(MultiAgentEpisodeBuffer, off_buffer_size, 1) if off_buffer_size else None
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "off_buffer"]

@@ -54,8 +54,14 @@ def model_description(model: Any) -> dict[str, Any]:
     }
 
 
-#: the default of the positional keywords: the option table's default applies
-_UNSET: Any = object()
+class _OptionDefault:
+    """The default of the positional keywords in ``__init__``: the class's option default applies."""
+
+    def __repr__(self) -> str:
+        return "<the option's default>"
+
+
+_UNSET: Any = _OptionDefault()
 
 
 class NonFiniteLossError(FloatingPointError):
@@ -81,12 +87,15 @@ class MultiAgentAlgorithm(BaseAlgorithm):
     """Abstract base of the cooperative MARL algorithms (SB3 ``BaseAlgorithm`` subclass).
 
     The constructor's keywords are the class's options (:attr:`option_table`, built from
-    :data:`baselines.common.options.COMMON` and what each subclass adds; ``depp options ALGO``
-    lists them with defaults and meanings). ``env`` is a ``BatchedMultiAgentEnv``, a registered id,
-    a PettingZoo ParallelEnv / factory, or None (build later with ``set_env``, or load for
-    ``predict`` only). A subclass declares ``options`` (the ones it adds), ``option_defaults`` (the
-    defaults it changes) and ``without_options`` (inherited ones it does not take), and reads its
-    values in :meth:`_apply_options`.
+    :data:`baselines.common.options.COMMON` and what each subclass adds): ``depp options ALGO``
+    and the tables of docs/baselines.md list them with defaults, allowed values and meanings, and
+    the reference's key names (``lr``, ``rnn_hidden_dim``, ``batch_size_run``, ...) are accepted
+    as aliases. Every value is checked before anything is built (:meth:`check_options`). ``env``
+    is a ``BatchedMultiAgentEnv``, a registered id, a PettingZoo ParallelEnv / factory, or None
+    (build later with ``set_env``, or load for ``predict`` only). A subclass declares ``options``
+    (the ones it adds), ``option_defaults`` (the defaults it changes) and ``without_options``
+    (inherited ones it does not take), checks what spans several options in
+    :meth:`_check_combinations` and reads its values in :meth:`_apply_options`.
     """
 
     policy_aliases: ClassVar[dict[str, type]] = {}
@@ -125,7 +134,7 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         if learning_rate is not _UNSET:
             kwargs["learning_rate"] = learning_rate
         table = type(self).option_table
-        values = table.resolve(kwargs, type(self).__name__)
+        values = type(self).check_options(kwargs)
         self.algo_name = type(self).algo_name  # saved in ``data``: load checks it
         self._apply_options(values)
         rate = values["learning_rate"]
@@ -142,10 +151,6 @@ class MultiAgentAlgorithm(BaseAlgorithm):
             monitor_wrapper=False,
             seed=values["seed"],
         )
-        if values["batch_size"] > values["buffer_size"]:
-            raise ValueError(
-                f"{type(self).__name__}: batch_size ({values['batch_size']}) cannot exceed buffer_size ({values['buffer_size']})"
-            )
         if not hasattr(self, "observation_space"):
             self.observation_space = None  # type: ignore[assignment]
             self.action_space = None  # type: ignore[assignment]
@@ -172,11 +177,42 @@ class MultiAgentAlgorithm(BaseAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
+    @classmethod
+    def check_options(cls, given: dict[str, Any], owner: str | None = None) -> dict[str, Any]:
+        """Every option's value for the keywords ``given`` (aliases mapped, defaults filled), all checked.
+
+        Nothing is built: the constructor, the presets and ``depp train --set`` call it first.
+        TypeError for an unknown keyword or one given twice; ValueError (naming ``owner``, default
+        the class, the option, the value and what is allowed) for a value or a combination refused.
+        """
+        owner = owner or cls.__name__
+        values = cls.option_table.resolve(given, owner)
+        cls._check_combinations(values, cls.option_table.given(given), owner)
+        return values
+
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        """Refuse values that each pass their check but not together (``given``: the options given explicitly).
+
+        Here: ``batch_size`` at most ``buffer_size``, and no network option given beside an explicit
+        ``network_kwargs`` dict (which replaces them).
+        """
+        if values["batch_size"] > values["buffer_size"]:
+            raise ValueError(f"{owner}: batch_size ({values['batch_size']}) cannot exceed buffer_size ({values['buffer_size']})")
+        key = cls.network_kwargs
+        clash = [name for name in cls.network_options if name in given] if key and values[key] is not None else []
+        if clash:
+            raise ValueError(
+                f"{owner}: {', '.join(clash)} given together with {key}, which replaces the network options; "
+                f"put {'them' if len(clash) > 1 else 'it'} in {key} or leave {key} out"
+            )
+
     def _apply_options(self, values: dict[str, Any]) -> None:
         """Read the resolved option values (all of them, defaults filled) before the attributes are set.
 
-        A subclass checks what spans several options, keeps derived attributes, may rewrite values
-        (the stored attributes are taken from ``values`` afterwards), then calls ``super()``. Here:
+        A subclass keeps derived attributes, may rewrite values (the stored attributes are taken
+        from ``values`` afterwards), then calls ``super()``; its checks are in
+        :meth:`_check_combinations`, which ran before. Here:
         the network options are gathered into ``network_kwargs`` when that is None.
         """
         key = type(self).network_kwargs

@@ -20,13 +20,18 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import inspect
-from collections.abc import Callable, Iterator, Sequence
+import math
+import os
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from baselines.common.buffers import BUFFER_DTYPES
+
+#: the policy aliases every algorithm has (``policy_aliases``)
+POLICY_NAMES = ("RnnPolicy", "MlpPolicy")
 
 
 @dataclass(frozen=True)
@@ -38,8 +43,8 @@ class Option:
         default: its default (the class's; ``option_defaults`` of a subclass change it).
         meaning: one line for ``depp options`` and the docs.
         type: the annotation shown by ``inspect.signature``.
-        allowed: the values the check accepts, as a phrase (``"an int >= 1"``); empty: not checked.
-        check: returns True for an allowed value (an exception counts as False).
+        allowed: the values the check accepts, as a phrase (``"an int >= 1"``).
+        check: returns True for an allowed value (an exception counts as False); every option has one.
         aliases: the reference's key names for it, accepted as keywords and in presets.
         store: with it, the constructor keeps ``store(value)`` as the attribute ``attribute`` (default: ``name``).
         attribute: the attribute's name when it differs from the keyword.
@@ -57,84 +62,154 @@ class Option:
     attribute: str = ""
     symbol: str = ""
 
+    def __post_init__(self) -> None:
+        if self.check is None or not self.allowed:
+            raise TypeError(f"option {self.name!r}: give the values it allows (allowed=...) and their check (check=...)")
+
     def but(self, **changes: Any) -> Option:
         """This option with some fields changed (another default, meaning or storage)."""
         return dataclasses.replace(self, **changes)
 
+    def accepts(self, value: Any) -> bool:
+        """Whether the check accepts ``value``."""
+        try:
+            return bool(self.check(value))
+        except (TypeError, ValueError):
+            return False
+
     def validate(self, owner: str, value: Any) -> None:
         """Raise ValueError naming the option, the value and what is allowed when the check refuses ``value``."""
-        if self.check is None:
-            return
-        try:
-            ok = bool(self.check(value))
-        except (TypeError, ValueError):
-            ok = False
-        if not ok:
+        if not self.accepts(value):
             called = f"{self.name} ({self.symbol})" if self.symbol else self.name
             raise ValueError(f"{owner}: {called} must be {self.allowed}, got {value!r}")
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+def is_int(value: Any) -> bool:
+    """Python and numpy ints, not bools."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def is_real(value: Any) -> bool:
+    """Finite Python and numpy ints and floats, not bools or strings."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_)) and math.isfinite(value)
+
+
+def is_flag(value: Any) -> bool:
+    """Python and numpy bools."""
+    return isinstance(value, (bool, np.bool_))
 
 
 def _dict(value: Any) -> dict[str, Any]:
     return dict(value or {})
 
 
-def integer(name: str, default: Any, meaning: str, *, low: int | None = None, keep: bool = False, **fields: Any) -> Option:
-    """An int option; with ``low`` it must be an int >= low; ``keep``: stored as an int attribute."""
-    if low is not None:
-        fields.update(allowed=f"an int >= {low}", check=lambda v: _is_int(v) and v >= low)
-    return Option(name, default, meaning, "int", store=int if keep else None, **fields)
+def _or_none(store: Callable[[Any], Any]) -> Callable[[Any], Any]:
+    return lambda v: None if v is None else store(v)
 
 
-def real(name: str, default: Any, meaning: str, *, unit: bool = False, keep: bool = False, **fields: Any) -> Option:
-    """A float option; ``unit``: it must lie in [0, 1]; ``keep``: stored as a float attribute."""
+def _checked(allowed: str, check: Callable[[Any], bool], none: bool) -> tuple[str, Callable[[Any], bool]]:
+    if not none:
+        return allowed, check
+    return f"{allowed} or None", lambda v: v is None or check(v)
+
+
+def integer(
+    name: str, default: Any, meaning: str, *, low: int | None = None, choices: Sequence[int] = (), keep: bool = False, **fields: Any
+) -> Option:
+    """An int option (numpy ints too, never a bool): ``>= low``, or one of ``choices``; a None default allows None.
+
+    ``keep``: stored as an int attribute.
+    """
+    none = default is None
+    if choices:
+        allowed = " or ".join(str(c) for c in choices)
+        test = lambda v: is_int(v) and v in choices  # noqa: E731
+    elif low is not None:
+        allowed, test = f"an int >= {low}", lambda v: is_int(v) and v >= low
+    else:
+        allowed, test = "an int", is_int
+    allowed, check = _checked(allowed, test, none)
+    store = (_or_none(int) if none else int) if keep else None
+    return Option(name, default, meaning, "int | None" if none else "int", allowed, check, store=store, **fields)
+
+
+def real(
+    name: str, default: Any, meaning: str, *, unit: bool = False, low: float | None = None, above: float | None = None,
+    keep: bool = False, **fields: Any,
+) -> Option:  # fmt: skip
+    """A finite float option (ints and numpy numbers too, never a bool or a string); a None default allows None.
+
+    ``unit``: it must lie in [0, 1]; ``low`` / ``above``: ``>= low`` / ``> above``; ``keep``: stored as a float attribute.
+    """
+    none = default is None
     if unit:
-        fields.update(allowed="in [0, 1]", check=lambda v: 0.0 <= float(v) <= 1.0)
-    return Option(name, default, meaning, "float", store=float if keep else None, **fields)
-
-
-def non_negative(name: str, default: float, meaning: str, **fields: Any) -> Option:
-    """A float option that must be a number >= 0, stored as a float attribute."""
-    fields.setdefault("store", float)
-    ok = lambda v: not isinstance(v, bool) and isinstance(v, (int, float)) and v >= 0.0  # noqa: E731
-    return Option(name, default, meaning, "float", "a float >= 0", ok, **fields)
+        allowed, test = "in [0, 1]", lambda v: is_real(v) and 0 <= v <= 1
+    elif above is not None:
+        allowed, test = f"a number > {above:g}", lambda v: is_real(v) and v > above
+    elif low is not None:
+        allowed, test = f"a number >= {low:g}", lambda v: is_real(v) and v >= low
+    else:
+        allowed, test = "a finite number", is_real
+    allowed, check = _checked(allowed, test, none)
+    store = (_or_none(float) if none else float) if keep else None
+    return Option(name, default, meaning, "float | None" if none else "float", allowed, check, store=store, **fields)
 
 
 def flag(name: str, default: bool | None, meaning: str, *, keep: bool = False, **fields: Any) -> Option:
-    """A bool option; ``keep``: stored as a bool attribute."""
-    return Option(name, default, meaning, "bool", store=bool if keep else None, **fields)
+    """A bool option (numpy bools too); a None default allows None. ``keep``: stored as a bool attribute."""
+    none = default is None
+    allowed, check = _checked("True or False", is_flag, none)
+    store = (_or_none(bool) if none else bool) if keep else None
+    return Option(name, default, meaning, "bool | None" if none else "bool", allowed, check, store=store, **fields)
 
 
 def choice(name: str, default: str | None, meaning: str, choices: Sequence[str], **fields: Any) -> Option:
-    """A str option that must be one of ``choices``."""
-    allowed = tuple(choices)
-    return Option(name, default, meaning, "str", f"one of {allowed}", lambda v: v in allowed, **fields)
+    """A str option that must be one of ``choices``; a None default allows None."""
+    values = tuple(choices)
+    allowed, check = _checked(f"one of {values}", lambda v: isinstance(v, str) and v in values, default is None)
+    return Option(name, default, meaning, "str | None" if default is None else "str", allowed, check, **fields)
 
 
 def mapping(name: str, meaning: str, *, keep: bool = True, **fields: Any) -> Option:
     """A dict option, default None; ``keep``: stored as a dict (``{}`` for None)."""
-    return Option(name, None, meaning, "dict[str, Any] | None", store=_dict if keep else None, **fields)
+    check = lambda v: v is None or isinstance(v, Mapping)  # noqa: E731
+    return Option(name, None, meaning, "dict[str, Any] | None", "a dict or None", check, store=_dict if keep else None, **fields)
 
 
-def unused(option: Option, algorithm: str) -> Option:
-    """``option`` accepted for the presets' sake only: ``algorithm`` does not read it."""
-    return option.but(meaning=f"accepted for preset compatibility; {algorithm} does not use it", store=None)
+def unused(option: Option, why: str) -> Option:
+    """``option`` accepted (and checked) for the presets' sake only: nothing reads it, ``why`` says so."""
+    return option.but(meaning=f"accepted for preset compatibility; {why}", store=None)
 
 
 def _positive_rate(value: Any) -> bool:
-    from depp_envs.core.checks import is_real
+    return callable(value) or (is_real(value) and value > 0)
 
-    return callable(value) or (is_real(value) and float(value) > 0)  # NaN fails > 0 too
+
+def _device(value: Any) -> bool:
+    import torch
+
+    if isinstance(value, torch.device):
+        return True
+    if not isinstance(value, str):
+        return False
+    try:
+        return value == "auto" or bool(torch.device(value))
+    except RuntimeError:
+        return False
 
 
 # ---------------------------------------------------------------------------------------------- the groups
 
+BUFFER_SIZE = integer("buffer_size", 5000, "replay buffer capacity, in episodes", low=1, keep=True)
+BATCH_SIZE = integer("batch_size", 128, "episodes per training batch (at most `buffer_size`)", low=1, keep=True)
+TARGET_UPDATE_INTERVAL = integer("target_update_interval", 200, "episodes between hard target copies", low=1, keep=True)
+
 #: the options of every algorithm (MultiAgentAlgorithm): run, buffer, cadence and SB3's own
 COMMON: tuple[Option, ...] = (
-    Option("policy", "RnnPolicy", "policy class or alias: `RnnPolicy` (GRU agents) or `MlpPolicy` (feed-forward)", "str | type"),
+    Option(
+        "policy", "RnnPolicy", "policy class or alias: `RnnPolicy` (GRU agents) or `MlpPolicy` (feed-forward)", "str | type",
+        f"one of {POLICY_NAMES} or a policy class", lambda v: isinstance(v, type) or (isinstance(v, str) and v in POLICY_NAMES),
+    ),
     Option(
         "learning_rate",
         1e-3,
@@ -143,7 +218,7 @@ COMMON: tuple[Option, ...] = (
         "a positive number or a schedule",
         _positive_rate,
         aliases=("lr",),
-    ),  # fmt: skip
+    ),
     integer(
         "n_envs",
         8,
@@ -151,25 +226,34 @@ COMMON: tuple[Option, ...] = (
         low=1,
         keep=True,
         aliases=("batch_size_run",),
-    ),  # fmt: skip
-    integer("buffer_size", 5000, "replay buffer capacity, in episodes", low=1, keep=True),
-    integer("batch_size", 128, "episodes per training batch (at most `buffer_size`)", low=1, keep=True),
+    ),
+    BUFFER_SIZE,
+    BATCH_SIZE,
     real("gamma", 0.99, "discount", unit=True, keep=True),
-    integer("target_update_interval", 200, "episodes between hard target copies", keep=True),
-    real("grad_norm_clip", 10.0, "global L2 gradient-norm clip", keep=True),
+    TARGET_UPDATE_INTERVAL,
+    real("grad_norm_clip", 10.0, "global L2 gradient-norm clip", above=0, keep=True),
     integer("updates_per_iteration", 1, "training calls per collection iteration (1 = pymarl2)", low=0, keep=True),
-    integer("t_max", 10_050_000, "env steps of a run (`depp train`'s default `--steps`)", keep=True),
-    integer("test_nepisode", 20, "greedy episodes per evaluation (`depp train`)", keep=True),
-    integer("test_interval", 2000, "env steps between evaluations (`depp train`)", keep=True),
+    integer("t_max", 10_050_000, "env steps of a run (`depp train`'s default `--steps`)", low=1, keep=True),
+    integer("test_nepisode", 20, "greedy episodes per evaluation (`depp train`)", low=1, keep=True),
+    integer("test_interval", 2000, "env steps between evaluations (`depp train`)", low=1, keep=True),
     flag("test_greedy", True, "evaluate greedily", keep=True),
     mapping("env_kwargs", "env configuration when `env` is a registered id"),
     mapping("policy_kwargs", "extra keyword arguments of the policy (SB3)", keep=False),
-    integer("stats_window_size", 100, "episodes averaged in the `rollout/*` logs (SB3)"),
-    Option("tensorboard_log", None, "TensorBoard log folder (SB3)", "str | None"),
-    integer("verbose", 0, "0: quiet, 1: info (SB3)"),
-    Option("seed", None, "seed of Python, NumPy, torch and the env copies (`seed + j`)", "int | None"),
-    Option("device", "auto", "torch device (SB3's `auto`: CUDA when available)", "torch.device | str"),
-)
+    integer("stats_window_size", 100, "episodes averaged in the `rollout/*` logs (SB3)", low=1),
+    Option(
+        "tensorboard_log", None, "TensorBoard log folder (SB3)", "str | None", "a folder (str or os.PathLike) or None",
+        lambda v: v is None or isinstance(v, (str, os.PathLike)),
+    ),
+    integer("verbose", 0, "0: quiet, 1: info (SB3)", low=0),
+    integer("seed", None, "seed of Python, NumPy, torch and the env copies (`seed + j`)", low=0),
+    Option(
+        "device", "auto", "torch device (SB3's `auto`: CUDA when available)", "torch.device | str",
+        "'auto', a torch.device or a device name ('cpu', 'cuda', 'cuda:1')", _device,
+    ),
+)  # fmt: skip
+
+#: λ of the TD(λ) targets (value-based: of Q_tot; actor-critic: of the critic)
+TD_LAMBDA = real("td_lambda", 0.6, "λ of the TD(λ) targets (0: one-step targets)", unit=True, keep=True)
 
 #: the options of every agent-based algorithm, value-based and actor-critic alike
 AGENT: tuple[Option, ...] = (
@@ -179,27 +263,28 @@ AGENT: tuple[Option, ...] = (
         "optimiser of every network",
         "str",
         "'adam' or 'rmsprop'",
-        lambda v: str(v).lower() in ("adam", "rmsprop"),
-        store=lambda v: str(v).lower(),
+        lambda v: isinstance(v, str) and v.lower() in ("adam", "rmsprop"),
+        store=lambda v: v.lower(),
         attribute="optimizer_name",
     ),  # fmt: skip
     mapping("optimizer_kwargs", "keyword arguments of the torch optimiser"),
-    real("td_lambda", 0.6, "λ of the TD(λ) targets (0: one-step targets)", unit=True, keep=True),
-    integer("hidden_size", 64, "agent network width (GRU hidden size)", keep=True, aliases=("rnn_hidden_dim",)),
+    TD_LAMBDA,
+    integer("hidden_size", 64, "agent network width (GRU hidden size)", low=1, keep=True, aliases=("rnn_hidden_dim",)),
     integer(
         "exploration_steps",
         100_000,
-        "env steps over which ε anneals from `epsilon_start` to `epsilon_finish`",
+        "env steps over which ε anneals from `epsilon_start` to `epsilon_finish` (0: `epsilon_finish` at once)",
+        low=0,
         keep=True,
         aliases=("epsilon_anneal_time",),
     ),  # fmt: skip
-    real("epsilon_start", 1.0, "ε at step 0", keep=True),
-    real("epsilon_finish", 0.05, "ε after `exploration_steps`", keep=True),
+    real("epsilon_start", 1.0, "ε at step 0", unit=True, keep=True),
+    real("epsilon_finish", 0.05, "ε after `exploration_steps`", unit=True, keep=True),
     flag("obs_last_action", True, "agent input: the last action one-hot", keep=True),
     flag("obs_agent_id", True, "agent input: the agent-id one-hot", keep=True),
     flag("use_layer_norm", False, "LayerNorm in the agent network", keep=True),
     flag("use_orthogonal", False, "orthogonal initialisation of the agent network", keep=True),
-    real("gain", 0.01, "gain of the orthogonal initialisation of the agent's output layer", keep=True),
+    real("gain", 0.01, "gain of the orthogonal initialisation of the agent's output layer", above=0, keep=True),
     choice(
         "buffer_dtype",
         "auto",
@@ -214,28 +299,20 @@ VALUE_BASED: tuple[Option, ...] = (
     flag("double_q", True, "greedy next actions from the online agents, evaluated by the target agents", keep=True),
     flag("use_per", False, "prioritised replay: not implemented, only False is accepted"),
     flag("q_lambda", False, "the reference's Q(λ) target: refused (defective, docs/reference/algorithms.md §3); see `td_lambda`"),
-    mapping("mixer_kwargs", "the mixer's keyword arguments (default: from the mixer options)"),
-    real("per_alpha", 0.6, "accepted for preset fidelity; no effect (no prioritised replay)"),
-    real("per_beta", 0.4, "accepted for preset fidelity; no effect (no prioritised replay)"),
-    real("weight_decay", 0.0, "weight decay of the optimiser when non-zero (added to `optimizer_kwargs`)"),
+    mapping("mixer_kwargs", "the mixer's keyword arguments (default: from the mixer options, which are then not given)"),
+    unused(real("per_alpha", 0.6, "prioritised replay's α", unit=True), "not read (no prioritised replay)"),
+    unused(real("per_beta", 0.4, "prioritised replay's β", unit=True), "not read (no prioritised replay)"),
+    real("weight_decay", 0.0, "weight decay of the optimiser when non-zero (added to `optimizer_kwargs`)", low=0),
 )
 
 #: what the actor-critic algorithms add (RIIT, VMIX, LICA, DOP); ε is off unless an algorithm sets it
 ACTOR_CRITIC: tuple[Option, ...] = (
-    real("td_lambda", 0.6, "λ of the critic's TD(λ) targets", unit=True, keep=True, aliases=("lambd",)),
-    real("critic_lr", 1e-3, "learning rate of the critic and mixer (constant)", keep=True),
-    real("entropy_coef", 0.0, "coefficient of the entropy term", keep=True),
-    Option(
-        "off_buffer_size",
-        0,
-        "capacity of the off-policy replay ring, in episodes (0: none)",
-        "int",
-        "an int >= 0",
-        lambda v: not isinstance(v, bool) and int(v) >= 0,
-        store=int,
-    ),  # fmt: skip
-    non_negative("act_noise", 0.1, "continuous actions: Gaussian exploration noise std over the action Box's half-width"),
-    mapping("critic_kwargs", "the critic's keyword arguments (default: from the critic options)"),
+    BUFFER_SIZE.but(meaning="capacity of the on-policy ring, in episodes (the newest ones)"),
+    BATCH_SIZE.but(meaning="episodes per on-policy batch (at most `buffer_size`): the newest ones or a uniform draw, by algorithm"),
+    TD_LAMBDA.but(meaning="λ of the critic's TD(λ) targets", aliases=("lambd",)),
+    real("critic_lr", 1e-3, "learning rate of the critic and mixer (constant)", above=0, keep=True),
+    real("entropy_coef", 0.0, "coefficient of the entropy term", low=0, keep=True),
+    mapping("critic_kwargs", "the critic's keyword arguments (default: from the critic options, which are then not given)"),
 )
 
 #: the actor-critic defaults of the agent options: no ε-mixing
@@ -243,15 +320,19 @@ ACTOR_CRITIC_DEFAULTS: dict[str, Any] = {"epsilon_start": 0.0, "epsilon_finish":
 
 # ---------------------------------------------------------------------------------------------- options several algorithms share
 
-MIXING_EMBED_DIM = integer("mixing_embed_dim", 32, "mixer embedding width E")
-HYPERNET_EMBED = integer("hypernet_embed", 64, "hidden width Hh of the mixer's hypernetworks")
-HYPERNET_LAYERS = integer("hypernet_layers", 2, "layers of the mixer's weight hypernetworks (1 or 2)")
-MONOTONIC = flag("monotonic", True, "positive mixing weights (`|·|`); False is the paper's ablation")
-POSITIVE = Option("positive", "abs", "the positive map of the mixing weights: `abs`, `softplus` or `quadratic`", "str")
+MIXING_EMBED_DIM = integer("mixing_embed_dim", 32, "mixer embedding width E", low=1)
+HYPERNET_EMBED = integer("hypernet_embed", 64, "hidden width Hh of the mixer's hypernetworks", low=1)
+HYPERNET_LAYERS = integer("hypernet_layers", 2, "layers of the mixer's weight hypernetworks", choices=(1, 2))
+MONOTONIC = flag("monotonic", True, "positive mixing weights (`|·|`); False is the paper's ablation", keep=True)
+#: the positive maps of the QMixer (baselines.networks.mixers.positive_map)
+POSITIVE_MAPS = ("abs", "softplus", "quadratic")
+POSITIVE = choice("positive", "abs", "the positive map of the mixing weights", POSITIVE_MAPS)
 #: the QMixer's sizes and options, as QMIX, WQMIX, RIIT and VMIX name them
 QMIXER: tuple[Option, ...] = (MIXING_EMBED_DIM, HYPERNET_EMBED, HYPERNET_LAYERS, MONOTONIC, POSITIVE)
-OFF_BATCH_SIZE = integer("off_batch_size", 64, "episodes per uniform batch of the off-policy ring", keep=True)
-CRITIC_HIDDEN_DIM = integer("critic_hidden_dim", 128, "width of the per-agent critic network")
+#: the off-policy ring beside the on-policy one (RIIT, DOP)
+OFF_BUFFER_SIZE = integer("off_buffer_size", 0, "capacity of the off-policy replay ring, in episodes (0: none)", low=0, keep=True)
+OFF_BATCH_SIZE = integer("off_batch_size", 64, "episodes per uniform batch of the off-policy ring", low=1, keep=True)
+CRITIC_HIDDEN_DIM = integer("critic_hidden_dim", 128, "width of the per-agent critic network", low=1)
 
 #: the families `depp options` accepts beside algorithm names
 FAMILIES = ("common", "value-based", "actor-critic")
@@ -277,6 +358,8 @@ class OptionTable:
             for option in own.get("options", ()):
                 merged[option.name] = option
             for name in own.get("without_options", ()):
+                if name not in merged:
+                    raise TypeError(f"{base.__name__}.without_options: {name!r} is not one of its inherited options")
                 merged.pop(name)
             for name, default in own.get("option_defaults", {}).items():
                 if name not in merged:
@@ -308,12 +391,17 @@ class OptionTable:
         """Every accepted keyword, aliases included, sorted."""
         return sorted([*self.options, *self.aliases])
 
-    def unknown(self, key: str, owner: str | None = None) -> TypeError:
-        """The error for an unknown keyword: it names the keyword, the closest valid ones and all of them."""
+    def unknown(self, key: str, owner: str | None = None, *, listing: bool = True) -> TypeError:
+        """The error for an unknown keyword: it names the keyword, the closest valid ones and (``listing``) all of them."""
         every = self.keywords()
         close = difflib.get_close_matches(key, every, n=3, cutoff=0.6)
         hint = f"; did you mean {' or '.join(close)}?" if close else ""
-        return TypeError(f"{owner or self.owner}: unknown keyword {key!r}{hint} (valid keywords: {', '.join(every)})")
+        every_one = f" (valid keywords: {', '.join(every)})" if listing else ""
+        return TypeError(f"{owner or self.owner}: unknown keyword {key!r}{hint}{every_one}")
+
+    def given(self, keywords: Iterator[str] | Sequence[str]) -> frozenset[str]:
+        """The options that ``keywords`` (aliases included) name."""
+        return frozenset(self.canonical(k) for k in keywords)
 
     def resolve(self, given: dict[str, Any], owner: str | None = None) -> dict[str, Any]:
         """Every option's value: ``given`` (aliases mapped, checked) over the defaults.
@@ -383,8 +471,22 @@ def own_options(table: OptionTable, family: OptionTable | None) -> list[Option]:
     return [o for o in table if family.options.get(o.name) != o]
 
 
-def options_markdown(rows: Sequence[tuple[str, Sequence[Option]]]) -> str:
-    """A Markdown table of ``(label, options)`` groups; with more than one group, a first column names each."""
+def not_accepted(table: OptionTable, family: OptionTable | None) -> list[str]:
+    """The options of ``family`` that ``table`` does not accept (its class's ``without_options``)."""
+    return [] if family is None else [name for name in family.options if name not in table]
+
+
+#: the note under a listing that shows aliases
+ALIASES_NOTE = (
+    "aliases in parentheses: the reference's key names (pymarl2's lr, rnn_hidden_dim, ...), accepted as keywords, in presets and by --set"
+)
+
+
+def options_markdown(rows: Sequence[tuple[str, Sequence[Option]]], absent: Mapping[str, Sequence[str]] | None = None) -> str:
+    """A Markdown table of ``(label, options)`` groups; with more than one group, a first column names each.
+
+    ``absent``: per label, the inherited options it does not accept, listed under the table.
+    """
     labelled = len(rows) > 1
     header = ["keyword (aliases)", "default", "type / allowed", "meaning"]
     if labelled:
@@ -396,11 +498,18 @@ def options_markdown(rows: Sequence[tuple[str, Sequence[Option]]]) -> str:
             if labelled:
                 cells.insert(0, label)
             lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
+    refused = [(label, names) for label, names in (absent or {}).items() if names]
+    if refused:
+        lines.append("")
+        lines += [f"{label} does not accept: {', '.join(f'`{n}`' for n in names)}." for label, names in refused]
     return "\n".join(lines)
 
 
-def options_text(rows: Sequence[tuple[str, Sequence[Option]]]) -> str:
-    """The plain listing of ``depp options``: one block per group, aligned columns, meaning last."""
+def options_text(rows: Sequence[tuple[str, Sequence[Option]]], absent: Mapping[str, Sequence[str]] | None = None) -> str:
+    """The plain listing of ``depp options``: one block per group, aligned columns, meaning last.
+
+    ``absent``: per label, the inherited options it does not accept (a line "not accepted: ..." under its block).
+    """
     blocks = []
     for label, options in rows:
         cells = [(o.name + "".join(f" ({', '.join(o.aliases)})" for _ in o.aliases[:1]), format_default(o.default), _allowed(o), o.meaning)
@@ -409,5 +518,10 @@ def options_text(rows: Sequence[tuple[str, Sequence[Option]]]) -> str:
         lines = [f"{label}: {len(options)} option(s)"]
         lines.append("  " + "  ".join(h.ljust(w) for h, w in zip(("keyword", "default", "type / allowed"), widths)) + "  meaning")
         lines += ["  " + "  ".join(c[i].ljust(widths[i]) for i in range(3)) + "  " + c[3] for c in cells]
+        names = (absent or {}).get(label, ())
+        if names:
+            lines.append(f"  not accepted: {', '.join(names)}")
         blocks.append("\n".join(lines))
+    if any(o.aliases for _, options in rows for o in options):
+        blocks.append(ALIASES_NOTE)
     return "\n\n".join(blocks)

@@ -71,15 +71,23 @@ class ValueDecompositionAlgorithm(MultiAgentAlgorithm):
     #: mixer name in ``baselines.networks.mixers.MIXERS`` (None: independent learners)
     mixer: ClassVar[str | None] = None
 
-    def _apply_options(self, values: dict[str, Any]) -> None:
-        name = type(self).__name__
+    @classmethod
+    def _check_combinations(cls, values: dict[str, Any], given: frozenset[str], owner: str) -> None:
+        super()._check_combinations(values, given, owner)
         if values["q_lambda"]:
             raise ValueError(
-                f"{name}: q_lambda=True is the reference's defective target "
+                f"{owner}: q_lambda=True is the reference's defective target "
                 "(docs/reference/algorithms.md §3, §11.6) and is not offered; td_lambda gives TD(λ) = Peng's Q(λ)"
             )
         if values["use_per"]:
-            raise NotImplementedError(f"{name}: prioritised replay (use_per=True) is not implemented; every preset keeps it off")
+            raise NotImplementedError(f"{owner}: prioritised replay (use_per=True) is not implemented; every preset keeps it off")
+        if values["weight_decay"] and "weight_decay" in (values["optimizer_kwargs"] or {}):
+            raise ValueError(
+                f"{owner}: weight_decay given both as an option ({values['weight_decay']!r}) and in optimizer_kwargs "
+                f"({values['optimizer_kwargs']['weight_decay']!r}); give it once"
+            )
+
+    def _apply_options(self, values: dict[str, Any]) -> None:
         if values["weight_decay"]:
             values["optimizer_kwargs"] = {**(values["optimizer_kwargs"] or {}), "weight_decay": float(values["weight_decay"])}
         super()._apply_options(values)

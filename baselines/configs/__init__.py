@@ -2,8 +2,8 @@
 
 A preset file holds ``algo`` (the algorithm name), an optional ``base`` preset it extends, a
 ``description`` and ``params`` (constructor keywords, in the reference's key names). Loading checks
-the params against the algorithm's options (baselines/common/options.py): an unknown key or a value
-an option's check refuses is a ValueError naming the preset.
+the params against the algorithm's options (baselines/common/options.py): an unknown key, a value
+an option's check refuses or values refused together is a ValueError naming the preset.
 """
 
 from __future__ import annotations
@@ -60,6 +60,6 @@ def check_params(name: str, algo: Any, params: dict[str, Any]) -> None:
     from baselines.algos import algo_class
 
     try:
-        algo_class(str(algo)).option_table.resolve(params, owner=f"preset {name!r} ({algo})")
-    except (TypeError, ValueError) as error:
+        algo_class(str(algo)).check_options(params, owner=f"preset {name!r} ({algo})")
+    except (TypeError, ValueError, NotImplementedError) as error:
         raise ValueError(str(error) if str(error).startswith("preset") else f"preset {name!r}: {error}") from error

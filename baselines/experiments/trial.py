@@ -52,6 +52,10 @@ CONFIG_KEYS = ("algo", "preset", "env", "env_kwargs", "seed", "total_timesteps",
 DEFAULT_KEEP_CHECKPOINTS = 5
 
 
+#: the constructor keywords a trial sets itself, never through its preset or overrides
+RESERVED_KEYS = ("seed", "env", "env_kwargs", "device", "verbose")
+
+
 def canonical_key(name: str) -> str:
     """The option a preset key stands for in the algorithms' definitions (``lr`` -> ``learning_rate``, ``lambd`` -> ``td_lambda``)."""
     from baselines.algos import ALGOS
@@ -187,7 +191,7 @@ def build_model(spec: TrialSpec, verbose: int = 0) -> Any:
     """The algorithm of a resolved spec with its preset, overrides and env (not trained)."""
     cls, _, preset_params = resolve_preset(spec.algo, spec.preset)
     params = merge_params(preset_params, spec.overrides)
-    for reserved in ("seed", "env", "env_kwargs", "device", "verbose"):
+    for reserved in RESERVED_KEYS:
         if reserved in params:
             raise ValueError(f"trial {spec.algo} on {spec.env}: {reserved!r} is set by the trial itself, not through overrides")
     return cls(env=spec.env, seed=spec.seed, device=spec.device, verbose=verbose, env_kwargs=dict(spec.env_kwargs), **params)

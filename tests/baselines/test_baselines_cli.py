@@ -66,9 +66,8 @@ def test_user_mistakes_are_one_line_with_suggestions(tmp_path, capsys):
     err = _one_line_error(capsys, ["train", "qmix", "--env", "depp/Battle-3n-v0", *out])
     assert "unknown env id 'depp/Battle-3n-v0'; did you mean depp/Battle-3m-v0" in err
     err = _one_line_error(capsys, ["train", "qmix", "--env", SHAPED, "--set", "td_lamda=0.3", *out])
-    assert "unknown keyword 'td_lamda'; did you mean td_lambda" in err
-    for real in ("td_lambda", "double_q", "epsilon_start"):  # the list is the constructor's complete one
-        assert real in err
+    assert "unknown keyword 'td_lamda'; did you mean td_lambda" in err and "`depp options qmix` describes each" in err
+    assert "double_q" not in err and len(err) < 200  # the close matches, not every keyword
     err = _one_line_error(capsys, ["train", "qmix", "--env", SHAPED, "--set", "lr=abc", *out])
     assert "learning_rate must be a positive number or a schedule, got 'abc'" in err
     with pytest.raises(ValueError, match="unknown algorithm"):  # --debug: the exception itself

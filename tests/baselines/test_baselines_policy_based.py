@@ -205,7 +205,7 @@ def test_riit_two_stage_cadence_and_target_copies():
     # iteration 1 stores 8 < buffer_size 16; from iteration 2: off critic + on critic + actor = 3 steps
     assert model._n_updates == 9 * 3
     assert copies == [32, 64]
-    online = small_riit(riit_online=True, target_update_interval=1)
+    online = small_riit(riit_online=True, off_buffer_size=0, target_update_interval=1)
     online.learn(8 * 4)  # uniform 8 of the 16-ring from iteration 1: critic + actor, target every call
     assert online.off_buffer is None and online._n_updates == 4 * 2
 

@@ -163,7 +163,7 @@ def test_qatten_key_inputs_come_from_the_env_tensors():
     assert sliced.key_features(torch.zeros(3, 2, 2), states).tolist() == [[[0.0], [1.0]], [[2.0], [3.0]], [[4.0], [5.0]]]
     sliced.learn(8)
     assert sliced._n_updates >= 1
-    with pytest.raises(ValueError, match="agent_own_state_size as a positive int"):
+    with pytest.raises(ValueError, match="agent_own_state_size must be an int >= 1 or None, got True"):
         Qatten(env=SHAPED, qatten_key_input="state_slice", agent_own_state_size=True)  # the reference's SMAC lookup
     with pytest.raises(ValueError, match="exceeds the state size"):
         Qatten(env=SHAPED, qatten_key_input="state_slice", agent_own_state_size=2)
