@@ -30,7 +30,7 @@ def test_train_then_eval(tmp_path, capsys):
 
 
 @pytest.mark.render
-def test_eval_render_without_a_display_is_one_line(tmp_path, capsys, monkeypatch):
+def test_eval_render_without_a_display_is_one_line(tmp_path, monkeypatch, one_line_error):
     import pygame
 
     from baselines import QMIX
@@ -40,7 +40,7 @@ def test_eval_render_without_a_display_is_one_line(tmp_path, capsys, monkeypatch
     for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
         monkeypatch.delenv(name, raising=False)
     pygame.display.quit()  # SDL picks its driver again, now without a screen to find
-    err = _one_line_error(capsys, argv)
+    err = one_line_error(argv)
     assert "--render: render_mode='human' needs a display" in err and "--record out.gif" in err
     # a memory-only driver asked for on purpose (as in CI scripts) is honoured
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
@@ -49,26 +49,16 @@ def test_eval_render_without_a_display_is_one_line(tmp_path, capsys, monkeypatch
     pygame.display.quit()
 
 
-def _one_line_error(capsys, argv) -> str:
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err
-    assert err.startswith("depp: error: ") and err.count("\n") == 1, err
-    return err
-
-
-def test_user_mistakes_are_one_line_with_suggestions(tmp_path, capsys):
+def test_user_mistakes_are_one_line_with_suggestions(tmp_path, one_line_error):
     out = ["--out", str(tmp_path), "--steps", "10"]
-    err = _one_line_error(capsys, ["train", "qmixx", "--env", SHAPED, *out])
+    err = one_line_error(["train", "qmixx", "--env", SHAPED, *out])
     assert "unknown algorithm 'qmixx'; did you mean qmix" in err
-    err = _one_line_error(capsys, ["train", "qmix", "--env", "depp/Battle-3n-v0", *out])
+    err = one_line_error(["train", "qmix", "--env", "depp/Battle-3n-v0", *out])
     assert "unknown env id 'depp/Battle-3n-v0'; did you mean depp/Battle-3m-v0" in err
-    err = _one_line_error(capsys, ["train", "qmix", "--env", SHAPED, "--set", "td_lamda=0.3", *out])
+    err = one_line_error(["train", "qmix", "--env", SHAPED, "--set", "td_lamda=0.3", *out])
     assert "unknown keyword 'td_lamda'; did you mean td_lambda" in err and "`depp options qmix` describes each" in err
     assert "double_q" not in err and len(err) < 200  # the close matches, not every keyword
-    err = _one_line_error(capsys, ["train", "qmix", "--env", SHAPED, "--set", "lr=abc", *out])
+    err = one_line_error(["train", "qmix", "--env", SHAPED, "--set", "lr=abc", *out])
     assert "learning_rate must be a positive number or a schedule, got 'abc'" in err
     with pytest.raises(ValueError, match="unknown algorithm"):  # --debug: the exception itself
         main(["--debug", "train", "qmixx", "--env", SHAPED, *out])
@@ -102,7 +92,7 @@ def test_reproduce_matrix_games_small(tmp_path, capsys):
     assert "report written to" in capsys.readouterr().out
 
 
-def test_reproduce_matrix_games_shows_its_progress_and_refuses_empty_runs(tmp_path, capsys):
+def test_reproduce_matrix_games_shows_its_progress_and_refuses_empty_runs(tmp_path, capsys, one_line_error):
     argv = ["reproduce", "matrix-games", "--out", str(tmp_path), "--seeds", "1", "--steps", "320", "--workers", "1", "--algos", "qmix"]
     assert main(argv) == 0
     captured = capsys.readouterr()
@@ -117,5 +107,5 @@ def test_reproduce_matrix_games_shows_its_progress_and_refuses_empty_runs(tmp_pa
         (["--seeds", "0"], "seeds must be a positive int, got 0"),
         (["--steps", "0"], "steps must be a positive int, got 0"),
     ):
-        err = _one_line_error(capsys, ["reproduce", "matrix-games", "--out", str(tmp_path), "--algos", "qmix", *bad])
+        err = one_line_error(["reproduce", "matrix-games", "--out", str(tmp_path), "--algos", "qmix", *bad])
         assert message in err

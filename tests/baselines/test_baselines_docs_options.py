@@ -163,22 +163,12 @@ def test_depp_options_lists_the_options_with_defaults_and_meanings(capsys):
     }
 
 
-def _one_line_error(capsys, argv) -> str:
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err
-    assert err.startswith("depp: error: ") and err.count("\n") == 1, err
-    return err
-
-
-def test_depp_options_and_train_refuse_mistakes_in_one_line(tmp_path, capsys):
-    err = _one_line_error(capsys, ["options", "qmixx"])
+def test_depp_options_and_train_refuse_mistakes_in_one_line(tmp_path, one_line_error):
+    err = one_line_error(["options", "qmixx"])
     assert "unknown algorithm or family 'qmixx'; did you mean qmix" in err and "families: common, value-based, actor-critic" in err
-    err = _one_line_error(capsys, ["options", "nonsense"])
+    err = one_line_error(["options", "nonsense"])
     assert "'nonsense'" in err and "algorithms: cw_qmix, dop" in err and "families: common, value-based, actor-critic" in err
-    err = _one_line_error(capsys, ["train", "qmix", "--env", GAME, "--set", "td_lamda=0.3", "--out", str(tmp_path)])
+    err = one_line_error(["train", "qmix", "--env", GAME, "--set", "td_lamda=0.3", "--out", str(tmp_path)])
     assert "--set (QMIX): unknown keyword 'td_lamda'; did you mean td_lambda" in err
     assert err.rstrip().endswith("? `depp options qmix` describes each")
     assert "double_q" not in err and len(err) < 200  # the close matches, not all the keywords
@@ -197,18 +187,18 @@ def test_depp_options_and_train_refuse_mistakes_in_one_line(tmp_path, capsys):
         ("batch_size=6000", "--set (QMIX): batch_size (6000) cannot exceed buffer_size (5000)"),  # against the preset's buffer
     ],
 )
-def test_depp_train_refuses_a_bad_value_in_one_line_before_writing_anything(setting, message, tmp_path, capsys):
+def test_depp_train_refuses_a_bad_value_in_one_line_before_writing_anything(setting, message, tmp_path, one_line_error):
     out = tmp_path / "run"
-    err = _one_line_error(capsys, ["train", "qmix", "--env", GAME, "--set", setting, "--out", str(out), "--no-progress"])
+    err = one_line_error(["train", "qmix", "--env", GAME, "--set", setting, "--out", str(out), "--no-progress"])
     assert err.startswith(f"depp: error: {message}") and err.rstrip().endswith("`depp options qmix` describes each"), err
     assert "Traceback" not in err and not out.exists()
 
 
-def test_depp_train_refuses_the_run_settings_through_set_and_a_bad_device(tmp_path, capsys):
+def test_depp_train_refuses_the_run_settings_through_set_and_a_bad_device(tmp_path, one_line_error):
     out = tmp_path / "run"
-    err = _one_line_error(capsys, ["train", "qmix", "--env", GAME, "--set", "seed=3", "--out", str(out)])
+    err = one_line_error(["train", "qmix", "--env", GAME, "--set", "seed=3", "--out", str(out)])
     assert "--set seed: the run sets it (--seed" in err
-    err = _one_line_error(capsys, ["train", "qmix", "--env", GAME, "--device", "nonsense", "--out", str(out)])
+    err = one_line_error(["train", "qmix", "--env", GAME, "--device", "nonsense", "--out", str(out)])
     assert "--set (QMIX): device must be 'auto', a torch.device or a device name" in err and "got 'nonsense'" in err
     assert not out.exists()
 
