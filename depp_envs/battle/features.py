@@ -2,8 +2,8 @@
 
 :class:`FeatureFlags` holds SMAC's observation/state flags; :class:`FeatureBuilder` computes the
 sizes of §2.1 and writes masks, observations and states of all battles (or a subset) with
-:func:`write_battle_features`, the rules of §7.3-§7.5 written once as a compiled loop over one
-battle (big batches: blocks of battles on several threads, the same result bit for bit).
+:func:`write_features`, the rules of §7.3-§7.5 written once as a compiled loop over
+battles (big batches: blocks of battles on several threads, the same result bit for bit).
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ class FeatureBuilder:
         }
         for name, value in settings.items():
             self.settings[name] = value
-        #: the writer's switches (:func:`write_battle_features`): the parts this env has
+        #: the writer's switches (:func:`write_features`): the parts this env has
         self.switches = switches(
             healers=bool(is_healer[:nA].any()),
             pathing_grid=flags.obs_pathing_grid,
@@ -186,7 +186,7 @@ class FeatureBuilder:
         U = sim.n_units
         n = rows.size
         blocks = threads.blocks_for_units(n, U, FEATURES_THREADED_MIN_UNITS)
-        threads.run_in_blocks(lambda first, last: _write_rows(*args, first, last, **self.switches), n, blocks)
+        threads.run_in_blocks(lambda first, last: write_features(*args, first, last, **self.switches), n, blocks)
 
 
 #: the writer splits its battles over several threads from this many units in all (battles x units) on
@@ -201,22 +201,25 @@ def _inside(cells: np.ndarray, cx: int, cy: int) -> bool:
     return cx >= 0 and cx < cells.shape[1] and cy >= 0 and cy < cells.shape[0]
 
 
-@_inner
-def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndarray, ft: np.ndarray, type_bits: np.ndarray,
-                          cells: np.ndarray, cfg, b: int, obs: np.ndarray, state: np.ndarray, avail: np.ndarray,  # noqa: ANN001
-                          alive_out: np.ndarray, health: np.ndarray, shield_frac: np.ndarray, healers: Switch,
-                          pathing_grid: Switch, terrain_height: Switch, obs_as_state: Switch) -> None:  # fmt: skip
-    """Masks (§7.3), observations (§7.4), the state (§7.5) and agent liveness of battle b
-    (``health``, ``shield_frac``: work buffers of one entry per unit).
+@_jit
+def write_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndarray, ft: np.ndarray, type_bits: np.ndarray,
+                   cells: np.ndarray, settings: np.ndarray, obs: np.ndarray, state: np.ndarray, avail: np.ndarray,
+                   alive_out: np.ndarray, rows: np.ndarray, first: int, last: int, healers: Switch = None,
+                   pathing_grid: Switch = None, terrain_height: Switch = None, obs_as_state: Switch = None) -> None:  # fmt: skip
+    """Masks (§7.3), observations (§7.4), the state (§7.5) and agent liveness of the battles
+    ``rows[first:last]``, one battle ``b`` at a time (one compiled function: a second, per-battle
+    one costs about 0.4 s more to compile in the first process after an install).
 
     The switches (:data:`~depp_envs.battle.engine.kernels.Switch`, made by
     :func:`~depp_envs.battle.engine.kernels.switches`) are True where the env has them and None
-    where it has not (numba then leaves their code out): ``healers`` (some agent heals), ``pathing_grid`` and ``terrain_height`` (the
-    flags ``obs_pathing_grid`` and ``obs_terrain_height``), ``obs_as_state`` (``obs_instead_of_state``).
+    where it has not (numba then leaves their code out): ``healers`` (some agent heals),
+    ``pathing_grid`` and ``terrain_height`` (the flags ``obs_pathing_grid`` and
+    ``obs_terrain_height``), ``obs_as_state`` (``obs_instead_of_state``).
 
-    ``s`` is the engine's ``(B, U)`` unit records (:data:`depp_envs.battle.engine.kernels.UNIT_STATE`). Every value is a
-    float64 expression (a bool factor as 1.0 / 0.0) rounded once to float32.
+    ``s`` is the engine's ``(B, U)`` unit records (:data:`depp_envs.battle.engine.kernels.UNIT_STATE`).
+    Every value is a float64 expression (a bool factor as 1.0 / 0.0) rounded once to float32.
     """
+    cfg = settings[0]
     U = s.shape[1]
     nA = cfg.n_agents
     nE = U - nA
@@ -231,181 +234,175 @@ def write_battle_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndar
     grid_step = cfg.grid_step
     obs_last_action = cfg.obs_last_action
     obs_timestep = cfg.obs_timestep_number
-    ts = steps[b] / cfg.episode_limit
-    for u in range(U):  # each fraction once per unit: the rows below read them nA times
-        health[u] = s[b, u].hp / ft[u].hp_max
-        shield_frac[u] = s[b, u].shield / ft[u].shield_max  # shield_max is 1 for units without shields
-    for i in range(nA):
-        me = s[b, i].alive
-        fme = 1.0 if me else 0.0
-        alive_out[b, i] = me
-        ax = s[b, i].x
-        ay = s[b, i].y
-        # ---- available actions (§7.3)
-        avail[b, i, 0] = not me
-        avail[b, i, 1] = me
-        cxi = np.int64(np.floor(ax))
-        cyi = np.int64(np.floor(ay))
-        for d in range(4):
-            if d == 0:
-                qx, qy = cxi, np.int64(np.floor(ay + half))
-            elif d == 1:
-                qx, qy = cxi, np.int64(np.floor(ay - half))
-            elif d == 2:
-                qx, qy = np.int64(np.floor(ax + half)), cyi
-            else:
-                qx, qy = np.int64(np.floor(ax - half)), cyi
-            avail[b, i, 2 + d] = _inside(cells, qx, qy) and cells[qy, qx].pathing > 0.0 and me
-        healer = False  # the attack slots of everyone else: with the enemy rows below
-        if healers is not None:
-            healer = ft[i].is_healer
-        if healer:  # a healer's slot 6 + j is ally j: alive, not a healer, within 6 (full HP allowed)
+    health = np.empty(U)  # each unit's HP and shield fractions, once per battle
+    shield_frac = np.empty(U)
+    for k in range(first, last):
+        b = rows[k]
+        ts = steps[b] / cfg.episode_limit
+        for u in range(U):  # each fraction once per unit: the rows below read them nA times
+            health[u] = s[b, u].hp / ft[u].hp_max
+            shield_frac[u] = s[b, u].shield / ft[u].shield_max  # shield_max is 1 for units without shields
+        for i in range(nA):
+            me = s[b, i].alive
+            fme = 1.0 if me else 0.0
+            alive_out[b, i] = me
+            ax = s[b, i].x
+            ay = s[b, i].y
+            # ---- available actions (§7.3)
+            avail[b, i, 0] = not me
+            avail[b, i, 1] = me
+            cxi = np.int64(np.floor(ax))
+            cyi = np.int64(np.floor(ay))
+            for d in range(4):
+                if d == 0:
+                    qx, qy = cxi, np.int64(np.floor(ay + half))
+                elif d == 1:
+                    qx, qy = cxi, np.int64(np.floor(ay - half))
+                elif d == 2:
+                    qx, qy = np.int64(np.floor(ax + half)), cyi
+                else:
+                    qx, qy = np.int64(np.floor(ax - half)), cyi
+                avail[b, i, 2 + d] = _inside(cells, qx, qy) and cells[qy, qx].pathing > 0.0 and me
+            healer = False  # the attack slots of everyone else: with the enemy rows below
+            if healers is not None:
+                healer = ft[i].is_healer
+            if healer:  # a healer's slot 6 + j is ally j: alive, not a healer, within 6 (full HP allowed)
+                for e in range(nE):
+                    avail[b, i, N_BASE_ACTIONS + e] = False
+                for j in range(min(nA, nE)):
+                    dx = s[b, j].x - ax
+                    dy = s[b, j].y - ay
+                    near = np.sqrt(dx * dx + dy * dy) <= SHOOT_RANGE
+                    avail[b, i, N_BASE_ACTIONS + j] = near and s[b, j].alive and not ft[j].is_healer and me
+            # ---- observation (§7.4)
+            for k in range(obs.shape[2]):
+                obs[b, i, k] = 0.0
+            for d in range(4):
+                obs[b, i, d] = 1.0 if avail[b, i, 2 + d] else 0.0
+            col = 4
+            if pathing_grid is not None:  # 1 off the map
+                for k in range(8):
+                    gx = cxi + GRID_OFFSETS[k][0] * grid_step
+                    gy = cyi + GRID_OFFSETS[k][1] * grid_step
+                    v = cells[gy, gx].pathing if _inside(cells, gx, gy) else 1.0
+                    obs[b, i, col + k] = np.float32(v) * np.float32(fme)
+                col += 8
+            if terrain_height is not None:  # 1 off the map
+                for k in range(8):
+                    gx = cxi + GRID_OFFSETS[k][0] * grid_step
+                    gy = cyi + GRID_OFFSETS[k][1] * grid_step
+                    v = cells[gy, gx].height if _inside(cells, gx, gy) else 1.0
+                    obs[b, i, col + k] = np.float32(v) * np.float32(fme)
+                v = cells[cyi, cxi].height if _inside(cells, cxi, cyi) else 1.0
+                obs[b, i, col + 8] = np.float32(v) * np.float32(fme)
+                col += 9
+            # enemy rows
             for e in range(nE):
-                avail[b, i, N_BASE_ACTIONS + e] = False
-            for j in range(min(nA, nE)):
+                u = nA + e
+                dx = s[b, u].x - ax
+                dy = s[b, u].y - ay
+                dist = np.sqrt(dx * dx + dy * dy)
+                live = s[b, u].alive and me
+                if not healer:
+                    avail[b, i, N_BASE_ACTIONS + e] = dist <= SHOOT_RANGE and live
+                vis = 1.0 if (dist < SIGHT_RANGE and live) else 0.0
+                r = col + e * er
+                obs[b, i, r] = 1.0 if (avail[b, i, N_BASE_ACTIONS + e] and vis > 0.0) else 0.0  # a heal bit shows in a visible enemy's row
+                obs[b, i, r + 1] = np.float32(dist * inv_sight * vis)
+                obs[b, i, r + 2] = np.float32(dx * inv_sight * vis)
+                obs[b, i, r + 3] = np.float32(dy * inv_sight * vis)
+                k = r + 4
+                if all_h:
+                    obs[b, i, k] = np.float32(health[u] * vis)
+                    k += 1
+                    if se:
+                        obs[b, i, k] = np.float32(shield_frac[u] * vis)
+                        k += 1
+                for t in range(tb):
+                    obs[b, i, k + t] = type_bits[u, t] * np.float32(vis)
+            col += nE * er
+            # ally rows (the other allies in ascending slot order)
+            m = 0
+            for j in range(nA):
+                if j == i:
+                    continue
                 dx = s[b, j].x - ax
                 dy = s[b, j].y - ay
-                avail[b, i, N_BASE_ACTIONS + j] = np.sqrt(dx * dx + dy * dy) <= SHOOT_RANGE and s[b, j].alive and not ft[j].is_healer and me
-        # ---- observation (§7.4)
-        for k in range(obs.shape[2]):
-            obs[b, i, k] = 0.0
-        for d in range(4):
-            obs[b, i, d] = 1.0 if avail[b, i, 2 + d] else 0.0
-        col = 4
-        if pathing_grid is not None:  # 1 off the map
-            for k in range(8):
-                gx = cxi + GRID_OFFSETS[k][0] * grid_step
-                gy = cyi + GRID_OFFSETS[k][1] * grid_step
-                v = cells[gy, gx].pathing if _inside(cells, gx, gy) else 1.0
-                obs[b, i, col + k] = np.float32(v) * np.float32(fme)
-            col += 8
-        if terrain_height is not None:  # 1 off the map
-            for k in range(8):
-                gx = cxi + GRID_OFFSETS[k][0] * grid_step
-                gy = cyi + GRID_OFFSETS[k][1] * grid_step
-                v = cells[gy, gx].height if _inside(cells, gx, gy) else 1.0
-                obs[b, i, col + k] = np.float32(v) * np.float32(fme)
-            v = cells[cyi, cxi].height if _inside(cells, cxi, cyi) else 1.0
-            obs[b, i, col + 8] = np.float32(v) * np.float32(fme)
-            col += 9
-        # enemy rows
+                dist = np.sqrt(dx * dx + dy * dy)
+                vis = 1.0 if (dist < SIGHT_RANGE and s[b, j].alive and me) else 0.0
+                r = col + m * ar
+                m += 1
+                obs[b, i, r] = vis
+                obs[b, i, r + 1] = np.float32(dist * inv_sight * vis)
+                obs[b, i, r + 2] = np.float32(dx * inv_sight * vis)
+                obs[b, i, r + 3] = np.float32(dy * inv_sight * vis)
+                k = r + 4
+                if all_h:
+                    obs[b, i, k] = np.float32(health[j] * vis)
+                    k += 1
+                    if sa:
+                        obs[b, i, k] = np.float32(shield_frac[j] * vis)
+                        k += 1
+                for t in range(tb):
+                    obs[b, i, k + t] = type_bits[j, t] * np.float32(vis)
+                k += tb
+                if obs_last_action:
+                    for a in range(n_act):
+                        obs[b, i, k + a] = last_action[b, j, a] * np.float32(vis)
+            col += (nA - 1) * ar
+            # own block
+            if own_h:
+                obs[b, i, col] = np.float32(health[i])
+                col += 1
+                if sa:
+                    obs[b, i, col] = np.float32(shield_frac[i])
+                    col += 1
+            for t in range(tb):
+                obs[b, i, col + t] = type_bits[i, t] * np.float32(fme)
+            col += tb
+            if obs_timestep:  # after SMAC's reserved own slot, always 0
+                obs[b, i, col + 1] = np.float32(ts * fme)
+        # ---- state (§7.5)
+        if obs_as_state is not None:
+            width = obs.shape[2]
+            for i in range(nA):
+                for k in range(width):
+                    state[b, i * width + k] = obs[b, i, k]
+            continue
+        for k in range(state.shape[1]):
+            state[b, k] = 0.0
+        w = 4 + int(sa) + tb
+        for i in range(nA):
+            fa = 1.0 if s[b, i].alive else 0.0
+            r = i * w
+            state[b, r] = np.float32(health[i])
+            c = s[b, i].cooldown
+            cd = s[b, i].energy / 200.0 if ft[i].uses_energy else (c if c > 0.0 else 0.0) / ft[i].cd_norm
+            state[b, r + 1] = np.float32(cd * fa)
+            state[b, r + 2] = np.float32((s[b, i].x - 16.0) / 32.0 * fa)
+            state[b, r + 3] = np.float32((s[b, i].y - 16.0) / 32.0 * fa)
+            if sa:
+                state[b, r + 4] = np.float32(shield_frac[i])
+            for t in range(tb):
+                state[b, r + 4 + int(sa) + t] = type_bits[i, t] * np.float32(fa)
+        off = nA * w
+        we = 3 + int(se) + tb
         for e in range(nE):
             u = nA + e
-            dx = s[b, u].x - ax
-            dy = s[b, u].y - ay
-            dist = np.sqrt(dx * dx + dy * dy)
-            live = s[b, u].alive and me
-            if not healer:
-                avail[b, i, N_BASE_ACTIONS + e] = dist <= SHOOT_RANGE and live
-            vis = 1.0 if (dist < SIGHT_RANGE and live) else 0.0
-            r = col + e * er
-            obs[b, i, r] = 1.0 if (avail[b, i, N_BASE_ACTIONS + e] and vis > 0.0) else 0.0  # a heal bit shows in a visible enemy's row
-            obs[b, i, r + 1] = np.float32(dist * inv_sight * vis)
-            obs[b, i, r + 2] = np.float32(dx * inv_sight * vis)
-            obs[b, i, r + 3] = np.float32(dy * inv_sight * vis)
-            k = r + 4
-            if all_h:
-                obs[b, i, k] = np.float32(health[u] * vis)
-                k += 1
-                if se:
-                    obs[b, i, k] = np.float32(shield_frac[u] * vis)
-                    k += 1
+            fa = 1.0 if s[b, u].alive else 0.0
+            r = off + e * we
+            state[b, r] = np.float32(health[u])
+            state[b, r + 1] = np.float32((s[b, u].x - 16.0) / 32.0 * fa)
+            state[b, r + 2] = np.float32((s[b, u].y - 16.0) / 32.0 * fa)
+            if se:
+                state[b, r + 3] = np.float32(shield_frac[u])
             for t in range(tb):
-                obs[b, i, k + t] = type_bits[u, t] * np.float32(vis)
-        col += nE * er
-        # ally rows (the other allies in ascending slot order)
-        m = 0
-        for j in range(nA):
-            if j == i:
-                continue
-            dx = s[b, j].x - ax
-            dy = s[b, j].y - ay
-            dist = np.sqrt(dx * dx + dy * dy)
-            vis = 1.0 if (dist < SIGHT_RANGE and s[b, j].alive and me) else 0.0
-            r = col + m * ar
-            m += 1
-            obs[b, i, r] = vis
-            obs[b, i, r + 1] = np.float32(dist * inv_sight * vis)
-            obs[b, i, r + 2] = np.float32(dx * inv_sight * vis)
-            obs[b, i, r + 3] = np.float32(dy * inv_sight * vis)
-            k = r + 4
-            if all_h:
-                obs[b, i, k] = np.float32(health[j] * vis)
-                k += 1
-                if sa:
-                    obs[b, i, k] = np.float32(shield_frac[j] * vis)
-                    k += 1
-            for t in range(tb):
-                obs[b, i, k + t] = type_bits[j, t] * np.float32(vis)
-            k += tb
-            if obs_last_action:
+                state[b, r + 3 + int(se) + t] = type_bits[u, t] * np.float32(fa)
+        off += nE * we
+        if cfg.state_last_action:
+            for i in range(nA):
                 for a in range(n_act):
-                    obs[b, i, k + a] = last_action[b, j, a] * np.float32(vis)
-        col += (nA - 1) * ar
-        # own block
-        if own_h:
-            obs[b, i, col] = np.float32(health[i])
-            col += 1
-            if sa:
-                obs[b, i, col] = np.float32(shield_frac[i])
-                col += 1
-        for t in range(tb):
-            obs[b, i, col + t] = type_bits[i, t] * np.float32(fme)
-        col += tb
-        if obs_timestep:  # after SMAC's reserved own slot, always 0
-            obs[b, i, col + 1] = np.float32(ts * fme)
-    # ---- state (§7.5)
-    if obs_as_state is not None:
-        width = obs.shape[2]
-        for i in range(nA):
-            for k in range(width):
-                state[b, i * width + k] = obs[b, i, k]
-        return
-    for k in range(state.shape[1]):
-        state[b, k] = 0.0
-    w = 4 + int(sa) + tb
-    for i in range(nA):
-        fa = 1.0 if s[b, i].alive else 0.0
-        r = i * w
-        state[b, r] = np.float32(health[i])
-        c = s[b, i].cooldown
-        cd = s[b, i].energy / 200.0 if ft[i].uses_energy else (c if c > 0.0 else 0.0) / ft[i].cd_norm
-        state[b, r + 1] = np.float32(cd * fa)
-        state[b, r + 2] = np.float32((s[b, i].x - 16.0) / 32.0 * fa)
-        state[b, r + 3] = np.float32((s[b, i].y - 16.0) / 32.0 * fa)
-        if sa:
-            state[b, r + 4] = np.float32(shield_frac[i])
-        for t in range(tb):
-            state[b, r + 4 + int(sa) + t] = type_bits[i, t] * np.float32(fa)
-    off = nA * w
-    we = 3 + int(se) + tb
-    for e in range(nE):
-        u = nA + e
-        fa = 1.0 if s[b, u].alive else 0.0
-        r = off + e * we
-        state[b, r] = np.float32(health[u])
-        state[b, r + 1] = np.float32((s[b, u].x - 16.0) / 32.0 * fa)
-        state[b, r + 2] = np.float32((s[b, u].y - 16.0) / 32.0 * fa)
-        if se:
-            state[b, r + 3] = np.float32(shield_frac[u])
-        for t in range(tb):
-            state[b, r + 3 + int(se) + t] = type_bits[u, t] * np.float32(fa)
-    off += nE * we
-    if cfg.state_last_action:
-        for i in range(nA):
-            for a in range(n_act):
-                state[b, off + i * n_act + a] = last_action[b, i, a]
-        off += nA * n_act
-    if cfg.state_timestep_number:
-        state[b, off] = np.float32(ts)
-
-
-@_jit
-def _write_rows(s, last_action, steps, ft, type_bits, cells, settings, obs, state, avail, alive_out, rows, first, last,  # noqa: ANN001, ANN202
-                healers=None, pathing_grid=None, terrain_height=None, obs_as_state=None):  # fmt: skip
-    cfg = settings[0]
-    health = np.empty(s.shape[1])
-    shield_frac = np.empty(s.shape[1])
-    for k in range(first, last):
-        write_battle_features(s, last_action, steps, ft, type_bits, cells, cfg, rows[k], obs, state, avail, alive_out, health, shield_frac,
-                              healers, pathing_grid, terrain_height, obs_as_state)  # fmt: skip
+                    state[b, off + i * n_act + a] = last_action[b, i, a]
+            off += nA * n_act
+        if cfg.state_timestep_number:
+            state[b, off] = np.float32(ts)
