@@ -268,9 +268,10 @@ class MultiAgentEpisodeBuffer:
     def sample(self, k: int) -> EpisodeBatch:
         """``k`` distinct episodes drawn uniformly, longest first (ties in slot order).
 
-        The order within a batch changes no loss (each sums over episodes); longest first lets a
-        length-aware unroll (:meth:`~baselines.networks.agents.RNNAgent.unroll`) use the batch rows
-        as they are, without sorting them and restoring the order afterwards.
+        The order within a batch changes no loss (each sums over episodes) but for rounding: the
+        sums run in another order, which is enough to send a seeded run elsewhere. Longest first
+        lets a length-aware unroll (:meth:`~baselines.networks.agents.RNNAgent.unroll`) use the
+        batch rows as they are, without sorting them and restoring the order afterwards.
         """
         if k > self.size:
             raise ValueError(f"cannot sample {k} episodes from a buffer holding {self.size}")
