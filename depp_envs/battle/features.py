@@ -207,8 +207,8 @@ def write_features(s: np.ndarray, last_action: np.ndarray, steps: np.ndarray, ft
                    alive_out: np.ndarray, rows: np.ndarray, first: int, last: int, healers: Switch = None,
                    pathing_grid: Switch = None, terrain_height: Switch = None, obs_as_state: Switch = None) -> None:  # fmt: skip
     """Masks (§7.3), observations (§7.4), the state (§7.5) and agent liveness of the battles
-    ``rows[first:last]``, one battle ``b`` at a time (one compiled function: a second, per-battle
-    one costs about 0.4 s more to compile in the first process after an install).
+    ``rows[first:last]``, one battle ``b`` at a time (one compiled function: a per-battle function
+    called from a loop cost about 0.4 s more to compile in the first process after an install).
 
     The switches (:data:`~depp_envs.battle.engine.kernels.Switch`, made by
     :func:`~depp_envs.battle.engine.kernels.switches`) are True where the env has them and None
