@@ -92,7 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tree", dest="trees", action="append", type=Path, default=None, help="a checkout to measure (default: this one)")
     parser.add_argument("--rounds", type=int, default=1, help="with several --tree: how often each is measured, alternated")
     args = parser.parse_args(argv)
+    if args.repeats < 1 or args.rounds < 1:
+        parser.error(f"--repeats and --rounds must be >= 1, got {args.repeats} and {args.rounds}")
     trees = [tree.resolve() for tree in args.trees] if args.trees else [ROOT]
+    for tree in trees:
+        if not all((tree / package / "__init__.py").is_file() for package in PACKAGES):
+            parser.error(f"--tree {tree}: not a depp-marl checkout (needs {', '.join(PACKAGES)})")
     print(f"depp-marl measured with {args.python}; mpe2 with {sys.executable}; wall seconds (CPU seconds)")
     tree_column = "| tree " if len(trees) > 1 else ""
     print(f"{tree_column}| what | first process after a fresh install (s) | fresh processes, cache in place (s) |")
